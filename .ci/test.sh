@@ -1,0 +1,28 @@
+#!/usr/bin/env bash
+# The whole test suite (README's test command). Installs Mesa's software Vulkan driver
+# (lavapipe) when no Vulkan driver is present, then runs every test with cargo-nextest.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+have_vulkan() {
+  ls /usr/share/vulkan/icd.d/*.json /etc/vulkan/icd.d/*.json >/dev/null 2>&1 &&
+    ldconfig -p 2>/dev/null | grep -q 'libvulkan\.so\.1'
+}
+
+if ! have_vulkan; then
+  echo "test: no Vulkan driver found; installing Mesa lavapipe (mesa-vulkan-drivers, libvulkan1)"
+  if [ "$(id -u)" = 0 ]; then
+    export DEBIAN_FRONTEND=noninteractive
+    apt-get update -qq
+    apt-get install -y -qq --no-install-recommends mesa-vulkan-drivers libvulkan1 >/dev/null
+  else
+    sudo -n apt-get update -qq && sudo -n apt-get install -y -qq --no-install-recommends mesa-vulkan-drivers libvulkan1 >/dev/null ||
+      { echo "test: cannot install lavapipe without root; GPU tests will fail" >&2; }
+  fi
+fi
+
+if cargo nextest --version >/dev/null 2>&1; then
+  cargo nextest run --workspace --all-targets --no-fail-fast "$@"
+else
+  cargo test --workspace --all-targets --no-fail-fast "$@"
+fi

@@ -1,0 +1,91 @@
+//! `pointpath` command line: a thin layer over the library (see `pointpath --help`).
+
+use clap::{Parser, Subcommand};
+use pointpath::cli::{self, CliError, RenderOptions};
+use pointpath::io::InputOptions;
+use std::io::IsTerminal;
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+#[derive(Parser)]
+#[command(name = "pointpath", version, about = "Teach a robot a glue or weld path by pointing at a depth camera")]
+struct Cli {
+    #[command(subcommand)]
+    cmd: Cmd,
+}
+
+#[derive(clap::Args, Clone, Debug)]
+struct InputArgs {
+    /// Intrinsics for PNG inputs: fx,fy,cx,cy (pixels).
+    #[arg(long, value_parser = parse_intrinsics)]
+    intrinsics: Option<[f64; 4]>,
+    /// Millimetres per PNG depth unit: 1 (Kinect, PCL), 0.2 (TUM), 0.125 (RealSense SR305).
+    #[arg(long)]
+    depth_unit: Option<f64>,
+}
+
+#[derive(Subcommand)]
+enum Cmd {
+    /// Render a scene file (or built-in scene name) into a session directory with ground truth.
+    Render {
+        scene: String,
+        #[arg(long)]
+        out: PathBuf,
+        #[arg(long)]
+        seed: Option<u64>,
+        #[arg(long)]
+        frames: Option<usize>,
+        /// Also write preview/NNNNNN.png: colourised depth with the skeleton and true fingertips.
+        #[arg(long)]
+        preview: bool,
+    },
+    /// Summarise an input: a session directory, a folder of depth PNGs, a PNG or a PCD.
+    Info {
+        input: PathBuf,
+        #[command(flatten)]
+        args: InputArgs,
+    },
+}
+
+fn parse_intrinsics(s: &str) -> Result<[f64; 4], String> {
+    let v: Vec<f64> = s
+        .split(',')
+        .map(|x| x.trim().parse::<f64>().map_err(|_| format!("'{x}' is not a number")))
+        .collect::<Result<_, _>>()?;
+    if v.len() != 4 || v.iter().any(|x| !x.is_finite()) {
+        return Err("expected four finite numbers fx,fy,cx,cy".into());
+    }
+    Ok([v[0], v[1], v[2], v[3]])
+}
+
+fn run() -> Result<(), CliError> {
+    let cli = Cli::parse();
+    let tty = std::io::stderr().is_terminal();
+    match cli.cmd {
+        Cmd::Render { scene, out, seed, frames, preview } => {
+            let mut sc = cli::open_scene(&scene)?;
+            let t0 = std::time::Instant::now();
+            let n = cli::render(&mut sc, &out, &RenderOptions { seed, frames, preview, progress: tty })?;
+            println!(
+                "rendered {n} frames of '{}' to {} in {:.1} s",
+                sc.cfg.name,
+                out.display(),
+                t0.elapsed().as_secs_f64()
+            );
+        }
+        Cmd::Info { input, args } => {
+            print!("{}", cli::info(&input, InputOptions { intrinsics: args.intrinsics, depth_unit_mm: args.depth_unit })?);
+        }
+    }
+    Ok(())
+}
+
+fn main() -> ExitCode {
+    match run() {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("pointpath: error: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}

@@ -1,0 +1,38 @@
+//! Kinect v2 scene renderer: ray-cast depth sequences with sensor noise, skeletons and ground truth.
+
+pub mod config;
+pub mod geom;
+pub mod noise;
+pub mod operator;
+pub mod render;
+
+pub use config::SceneConfig;
+pub use operator::{Gesture, Side};
+pub use render::{RenderedFrame, Scene};
+
+use std::path::PathBuf;
+
+/// Scene loading and rendering errors.
+#[derive(Debug, thiserror::Error)]
+pub enum SceneError {
+    #[error("{path}: {source}")]
+    Read {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    #[error("{path}: not a valid scene file: {msg}")]
+    Parse { path: PathBuf, msg: String },
+    #[error("{path}: {msg}")]
+    Invalid { path: PathBuf, msg: String },
+    #[error(transparent)]
+    Io(#[from] crate::io::IoError),
+}
+
+/// The built-in scenes shipped in `scenes/`, compiled in so `pointpath teach` runs with no files.
+pub const BUILTIN: [(&str, &str); 4] = [
+    ("cardboard_box", include_str!("../../scenes/cardboard_box.toml")),
+    ("aluminium_angle", include_str!("../../scenes/aluminium_angle.toml")),
+    ("aluminium_treated", include_str!("../../scenes/aluminium_treated.toml")),
+    ("gestures", include_str!("../../scenes/gestures.toml")),
+];
