@@ -31,7 +31,10 @@ impl Intrinsics {
         if p[2] <= 1e-9 {
             return None;
         }
-        Some([self.fx * p[0] / p[2] + self.cx, self.fy * p[1] / p[2] + self.cy])
+        Some([
+            self.fx * p[0] / p[2] + self.cx,
+            self.fy * p[1] / p[2] + self.cy,
+        ])
     }
 
     /// Back-projects pixel (u, v) at optical-axis depth `z` metres to a camera-frame point.
@@ -52,18 +55,32 @@ impl Intrinsics {
     /// Checks that the numbers describe a usable camera.
     pub fn validate(&self) -> Result<(), String> {
         if self.width == 0 || self.height == 0 {
-            return Err(format!("image size {}×{} is empty", self.width, self.height));
+            return Err(format!(
+                "image size {}×{} is empty",
+                self.width, self.height
+            ));
         }
         if self.width > 16384 || self.height > 16384 {
-            return Err(format!("image size {}×{} is too large", self.width, self.height));
+            return Err(format!(
+                "image size {}×{} is too large",
+                self.width, self.height
+            ));
         }
-        for (name, v) in [("fx", self.fx), ("fy", self.fy), ("cx", self.cx), ("cy", self.cy)] {
+        for (name, v) in [
+            ("fx", self.fx),
+            ("fy", self.fy),
+            ("cx", self.cx),
+            ("cy", self.cy),
+        ] {
             if !v.is_finite() {
                 return Err(format!("{name} is not a finite number"));
             }
         }
         if self.fx <= 0.0 || self.fy <= 0.0 {
-            return Err(format!("focal lengths must be positive (fx={}, fy={})", self.fx, self.fy));
+            return Err(format!(
+                "focal lengths must be positive (fx={}, fy={})",
+                self.fx, self.fy
+            ));
         }
         Ok(())
     }
@@ -157,7 +174,9 @@ pub struct Body {
 impl Body {
     /// The joint of that name when present and not `not_tracked`.
     pub fn tracked(&self, name: &str) -> Option<&Joint> {
-        self.joints.get(name).filter(|j| j.state != TrackingState::NotTracked)
+        self.joints
+            .get(name)
+            .filter(|j| j.state != TrackingState::NotTracked)
     }
 }
 

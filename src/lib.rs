@@ -1,8 +1,12 @@
 //! pointpath: teach an industrial robot a glue or weld path by pointing at a depth camera.
 
 pub mod cli;
+pub mod cpu;
+pub mod eval;
 pub mod frame;
+pub mod gpu;
 pub mod io;
+pub mod params;
 pub mod rng;
 pub mod scene;
 pub mod viz;

@@ -2,13 +2,18 @@
 
 use clap::{Parser, Subcommand};
 use pointpath::cli::{self, CliError, RenderOptions};
+use pointpath::gpu::Backend;
 use pointpath::io::InputOptions;
 use std::io::IsTerminal;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
 #[derive(Parser)]
-#[command(name = "pointpath", version, about = "Teach a robot a glue or weld path by pointing at a depth camera")]
+#[command(
+    name = "pointpath",
+    version,
+    about = "Teach a robot a glue or weld path by pointing at a depth camera"
+)]
 struct Cli {
     #[command(subcommand)]
     cmd: Cmd,
@@ -39,6 +44,32 @@ enum Cmd {
         #[arg(long)]
         preview: bool,
     },
+    /// Print the GPU adapter that would be used, its driver and limits.
+    GpuInfo,
+    /// Time every stage on the CPU and the GPU (median ms) and print a table.
+    Bench {
+        #[arg(long, value_enum, default_value = "auto")]
+        backend: Backend,
+        /// Timed iterations per row.
+        #[arg(long, default_value_t = 30)]
+        iters: usize,
+        /// Also write the rows as JSON.
+        #[arg(long)]
+        json: Option<PathBuf>,
+    },
+    /// Average, filter and compute normals for an input; write the normal frame as pictures.
+    Preprocess {
+        input: PathBuf,
+        #[arg(long)]
+        out: PathBuf,
+        #[arg(long, value_enum, default_value = "auto")]
+        backend: Backend,
+        /// First frame to use (the chain averages this and the next N−1).
+        #[arg(long, default_value_t = 0)]
+        start: usize,
+        #[command(flatten)]
+        args: InputArgs,
+    },
     /// Summarise an input: a session directory, a folder of depth PNGs, a PNG or a PCD.
     Info {
         input: PathBuf,
@@ -50,7 +81,11 @@ enum Cmd {
 fn parse_intrinsics(s: &str) -> Result<[f64; 4], String> {
     let v: Vec<f64> = s
         .split(',')
-        .map(|x| x.trim().parse::<f64>().map_err(|_| format!("'{x}' is not a number")))
+        .map(|x| {
+            x.trim()
+                .parse::<f64>()
+                .map_err(|_| format!("'{x}' is not a number"))
+        })
         .collect::<Result<_, _>>()?;
     if v.len() != 4 || v.iter().any(|x| !x.is_finite()) {
         return Err("expected four finite numbers fx,fy,cx,cy".into());
@@ -62,10 +97,25 @@ fn run() -> Result<(), CliError> {
     let cli = Cli::parse();
     let tty = std::io::stderr().is_terminal();
     match cli.cmd {
-        Cmd::Render { scene, out, seed, frames, preview } => {
+        Cmd::Render {
+            scene,
+            out,
+            seed,
+            frames,
+            preview,
+        } => {
             let mut sc = cli::open_scene(&scene)?;
             let t0 = std::time::Instant::now();
-            let n = cli::render(&mut sc, &out, &RenderOptions { seed, frames, preview, progress: tty })?;
+            let n = cli::render(
+                &mut sc,
+                &out,
+                &RenderOptions {
+                    seed,
+                    frames,
+                    preview,
+                    progress: tty,
+                },
+            )?;
             println!(
                 "rendered {n} frames of '{}' to {} in {:.1} s",
                 sc.cfg.name,
@@ -73,8 +123,43 @@ fn run() -> Result<(), CliError> {
                 t0.elapsed().as_secs_f64()
             );
         }
+        Cmd::GpuInfo => {
+            let ctx =
+                pointpath::gpu::GpuContext::new().map_err(|e| CliError::Usage(e.to_string()))?;
+            print!("{}", ctx.report());
+        }
+        Cmd::Bench {
+            backend,
+            iters,
+            json,
+        } => {
+            let text = cli::bench(backend, iters, json.as_deref(), tty)?;
+            print!("{text}");
+        }
+        Cmd::Preprocess {
+            input,
+            out,
+            backend,
+            start,
+            args,
+        } => {
+            let opts = InputOptions {
+                intrinsics: args.intrinsics,
+                depth_unit_mm: args.depth_unit,
+            };
+            print!("{}", cli::preprocess(&input, opts, &out, backend, start)?);
+        }
         Cmd::Info { input, args } => {
-            print!("{}", cli::info(&input, InputOptions { intrinsics: args.intrinsics, depth_unit_mm: args.depth_unit })?);
+            print!(
+                "{}",
+                cli::info(
+                    &input,
+                    InputOptions {
+                        intrinsics: args.intrinsics,
+                        depth_unit_mm: args.depth_unit
+                    }
+                )?
+            );
         }
     }
     Ok(())

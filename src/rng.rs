@@ -13,7 +13,9 @@ pub fn mix(mut z: u64) -> u64 {
 /// A hash of several 64-bit words.
 #[inline]
 pub fn hash(words: &[u64]) -> u64 {
-    words.iter().fold(0x1234_5678_9ABC_DEF0u64, |h, &w| mix(h ^ w))
+    words
+        .iter()
+        .fold(0x1234_5678_9ABC_DEF0u64, |h, &w| mix(h ^ w))
 }
 
 /// A random stream keyed by (seed, stream, a, b); `next` counts on from there.
@@ -31,7 +33,11 @@ impl Rng {
     /// A stream for element `idx` of stream `stream` under a precomputed `key` (one hash).
     #[inline]
     pub fn keyed(key: u64, idx: u64, stream: u64) -> Self {
-        Rng { state: mix(key ^ idx.wrapping_mul(0xD1B5_4A32_D192_ED03) ^ stream.wrapping_mul(0xABC9_8388_FB8F_AC03)) }
+        Rng {
+            state: mix(key
+                ^ idx.wrapping_mul(0xD1B5_4A32_D192_ED03)
+                ^ stream.wrapping_mul(0xABC9_8388_FB8F_AC03)),
+        }
     }
 
     /// Two independent standard normal samples (Marsaglia's polar method: no trigonometry).
@@ -85,9 +91,18 @@ mod tests {
 
     #[test]
     fn same_key_same_stream() {
-        let a: Vec<u64> = { let mut r = Rng::new(&[1, 2, 3]); (0..5).map(|_| r.next_u64()).collect() };
-        let b: Vec<u64> = { let mut r = Rng::new(&[1, 2, 3]); (0..5).map(|_| r.next_u64()).collect() };
-        let c: Vec<u64> = { let mut r = Rng::new(&[1, 2, 4]); (0..5).map(|_| r.next_u64()).collect() };
+        let a: Vec<u64> = {
+            let mut r = Rng::new(&[1, 2, 3]);
+            (0..5).map(|_| r.next_u64()).collect()
+        };
+        let b: Vec<u64> = {
+            let mut r = Rng::new(&[1, 2, 3]);
+            (0..5).map(|_| r.next_u64()).collect()
+        };
+        let c: Vec<u64> = {
+            let mut r = Rng::new(&[1, 2, 4]);
+            (0..5).map(|_| r.next_u64()).collect()
+        };
         assert_eq!(a, b);
         assert_ne!(a, c);
     }

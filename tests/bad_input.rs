@@ -6,15 +6,26 @@ use pointpath::io::{png, Input, InputOptions, Session, SessionWriter};
 use std::path::Path;
 
 fn small() -> Intrinsics {
-    Intrinsics { width: 16, height: 12, ..Intrinsics::KINECT_V2 }
+    Intrinsics {
+        width: 16,
+        height: 12,
+        ..Intrinsics::KINECT_V2
+    }
 }
 
 fn write_session(dir: &Path, frames: usize) {
     let k = small();
     let mut w = SessionWriter::create(dir, "kinect-v2", k).unwrap();
     for i in 0..frames {
-        w.write_frame(&Frame { index: i as u32, t_ms: i as f64, width: 16, height: 12, depth: vec![1000; 192], bodies: vec![] })
-            .unwrap();
+        w.write_frame(&Frame {
+            index: i as u32,
+            t_ms: i as f64,
+            width: 16,
+            height: 12,
+            depth: vec![1000; 192],
+            bodies: vec![],
+        })
+        .unwrap();
     }
     w.finish().unwrap();
 }
@@ -48,7 +59,10 @@ fn truncated_session_json() {
     let text = std::fs::read_to_string(&j).unwrap();
     std::fs::write(&j, &text[..text.len() / 2]).unwrap();
     let e = err_of(Session::open(&dir));
-    assert!(e.contains("session.json") && e.contains("not a valid session.json"), "{e}");
+    assert!(
+        e.contains("session.json") && e.contains("not a valid session.json"),
+        "{e}"
+    );
 }
 
 #[test]
@@ -59,13 +73,23 @@ fn frame_of_the_wrong_size_and_missing_frame_file() {
     png::write_depth(&dir.join("depth/000001.png"), 8, 8, &[5; 64]).unwrap();
     let s = Session::open(&dir).unwrap();
     let e = err_of(s.load(1));
-    assert!(e.contains("000001.png") && e.contains("8×8") && e.contains("16×12"), "{e}");
+    assert!(
+        e.contains("000001.png") && e.contains("8×8") && e.contains("16×12"),
+        "{e}"
+    );
     std::fs::remove_file(dir.join("depth/000000.png")).unwrap();
     let e = err_of(s.load(0));
     assert!(e.contains("000000.png"), "{e}");
     // The writer refuses a frame of another size.
     let mut w = SessionWriter::create(&tmp.path().join("t"), "x", small()).unwrap();
-    let f = Frame { index: 0, t_ms: 0.0, width: 4, height: 4, depth: vec![0; 16], bodies: vec![] };
+    let f = Frame {
+        index: 0,
+        t_ms: 0.0,
+        width: 4,
+        height: 4,
+        depth: vec![0; 16],
+        bodies: vec![],
+    };
     assert!(err_of(w.write_frame(&f)).contains("4×4"));
 }
 
@@ -75,7 +99,8 @@ fn unknown_joint_name() {
     let dir = tmp.path().join("s");
     write_session(&dir, 1);
     let j = dir.join("session.json");
-    let mut v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&j).unwrap()).unwrap();
+    let mut v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&j).unwrap()).unwrap();
     v["frames"][0]["bodies"] = serde_json::json!([{"id": 0, "joints": {"HandRigth": {"p": [0, 0, 1], "state": "tracked"}}}]);
     std::fs::write(&j, v.to_string()).unwrap();
     let e = err_of(Session::open(&dir));
@@ -88,7 +113,10 @@ fn pcd_with_unsupported_field_and_truncated_pcd() {
     let p = tmp.path().join("c.pcd");
     std::fs::write(&p, "VERSION 0.7\nFIELDS x y z w\nSIZE 4 4 4 3\nTYPE F F F X\nCOUNT 1 1 1 1\nWIDTH 2\nHEIGHT 2\nPOINTS 4\nDATA ascii\n1 2 3 4\n").unwrap();
     let e = err_of(pointpath::io::pcd::read(&p));
-    assert!(e.contains("c.pcd") && e.contains("unsupported PCD field") && e.contains("'w'"), "{e}");
+    assert!(
+        e.contains("c.pcd") && e.contains("unsupported PCD field") && e.contains("'w'"),
+        "{e}"
+    );
     std::fs::write(&p, "VERSION 0.7\nFIELDS x y z\nSIZE 2 4 4\nTYPE I F F\nCOUNT 1 1 1\nWIDTH 2\nHEIGHT 2\nPOINTS 4\nDATA ascii\n").unwrap();
     assert!(err_of(pointpath::io::pcd::read(&p)).contains("coordinate 'x'"));
     std::fs::write(&p, "VERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\nWIDTH 2\nHEIGHT 2\nPOINTS 4\nDATA binary\n\x01\x02").unwrap();
@@ -106,24 +134,54 @@ fn failed_render_leaves_nothing_behind() {
     std::fs::write(&bad, "name = \"x\"\nduration_s = 1.0\n[camera]\nposition = [0,0,1]\nlook_at = [0,1,1]\n[[objects]]\nkind = \"box\"\nname = \"b\"\nsize = [0.1, 0.1, 0.1]\nposition = [0, 1, 1]\nmaterial = \"nonexistent\"\n").unwrap();
     let e = err_of(cli::open_scene(bad.to_str().unwrap()));
     assert!(e.contains("bad.toml") && e.contains("nonexistent"), "{e}");
-    std::fs::write(&bad, "name = \"x\"\nduration_s = 1.0\n[camera]\nposition = [0,0,1]\n").unwrap();
+    std::fs::write(
+        &bad,
+        "name = \"x\"\nduration_s = 1.0\n[camera]\nposition = [0,0,1]\n",
+    )
+    .unwrap();
     assert!(err_of(cli::open_scene(bad.to_str().unwrap())).contains("look_at"));
     // An output path that is a non-session folder is refused before anything is written.
     let out = tmp.path().join("notes");
     std::fs::create_dir(&out).unwrap();
     std::fs::write(out.join("keep.txt"), "mine").unwrap();
     let mut s = cli::open_scene("cardboard_box").unwrap();
-    let e = err_of(cli::render(&mut s, &out, &RenderOptions { frames: Some(1), ..Default::default() }));
+    let e = err_of(cli::render(
+        &mut s,
+        &out,
+        &RenderOptions {
+            frames: Some(1),
+            ..Default::default()
+        },
+    ));
     assert!(e.contains("refusing to overwrite"), "{e}");
     assert_eq!(std::fs::read_dir(&out).unwrap().count(), 1);
     // A writer dropped before finish (an error on the way) leaves no partial directory.
     let dir = tmp.path().join("half");
     {
         let mut w = SessionWriter::create(&dir, "x", small()).unwrap();
-        w.write_frame(&Frame { index: 0, t_ms: 0.0, width: 16, height: 12, depth: vec![1; 192], bodies: vec![] }).unwrap();
+        w.write_frame(&Frame {
+            index: 0,
+            t_ms: 0.0,
+            width: 16,
+            height: 12,
+            depth: vec![1; 192],
+            bodies: vec![],
+        })
+        .unwrap();
     }
     assert!(!dir.exists());
-    assert_eq!(std::fs::read_dir(tmp.path()).unwrap().filter(|e| e.as_ref().unwrap().file_name().to_string_lossy().contains("partial")).count(), 0);
+    assert_eq!(
+        std::fs::read_dir(tmp.path())
+            .unwrap()
+            .filter(|e| e
+                .as_ref()
+                .unwrap()
+                .file_name()
+                .to_string_lossy()
+                .contains("partial"))
+            .count(),
+        0
+    );
 }
 
 #[test]
@@ -132,7 +190,11 @@ fn unsupported_inputs_and_missing_paths() {
     let t = tmp.path().join("x.txt");
     std::fs::write(&t, "hello").unwrap();
     assert!(err_of(Input::open(&t, InputOptions::default())).contains("unsupported input"));
-    assert!(err_of(Input::open(&tmp.path().join("nope.png"), InputOptions::default())).contains("nope.png"));
+    assert!(err_of(Input::open(
+        &tmp.path().join("nope.png"),
+        InputOptions::default()
+    ))
+    .contains("nope.png"));
     let e = err_of(Input::open(tmp.path(), InputOptions::default()));
     assert!(e.contains("no session.json"), "{e}");
     let p = tmp.path().join("d.png");

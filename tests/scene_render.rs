@@ -14,7 +14,10 @@ fn files(dir: &Path) -> Vec<(String, Vec<u8>)> {
             if p.is_dir() {
                 stack.push(p);
             } else {
-                out.push((p.strip_prefix(dir).unwrap().display().to_string(), std::fs::read(&p).unwrap()));
+                out.push((
+                    p.strip_prefix(dir).unwrap().display().to_string(),
+                    std::fs::read(&p).unwrap(),
+                ));
             }
         }
     }
@@ -25,14 +28,30 @@ fn files(dir: &Path) -> Vec<(String, Vec<u8>)> {
 #[test]
 fn same_seed_gives_identical_session_bytes_and_other_seed_differs() {
     let tmp = tempfile::tempdir().unwrap();
-    let opts = RenderOptions { seed: Some(7), frames: Some(4), ..Default::default() };
+    let opts = RenderOptions {
+        seed: Some(7),
+        frames: Some(4),
+        ..Default::default()
+    };
     for d in ["a", "b"] {
         let mut s = Scene::builtin("cardboard_box").unwrap();
         render(&mut s, &tmp.path().join(d), &opts).unwrap();
     }
     let mut s = Scene::builtin("cardboard_box").unwrap();
-    render(&mut s, &tmp.path().join("c"), &RenderOptions { seed: Some(8), ..opts.clone() }).unwrap();
-    let (a, b, c) = (files(&tmp.path().join("a")), files(&tmp.path().join("b")), files(&tmp.path().join("c")));
+    render(
+        &mut s,
+        &tmp.path().join("c"),
+        &RenderOptions {
+            seed: Some(8),
+            ..opts.clone()
+        },
+    )
+    .unwrap();
+    let (a, b, c) = (
+        files(&tmp.path().join("a")),
+        files(&tmp.path().join("b")),
+        files(&tmp.path().join("c")),
+    );
     assert_eq!(a.len(), 6, "session.json, truth.json and 4 depth PNGs");
     assert_eq!(a, b);
     assert_ne!(a, c);
@@ -49,12 +68,16 @@ fn plane_dist(p: [f64; 3], n: [f64; 3], d: f64) -> f64 {
 /// Pixels whose exact (noise-free) point lies on the plane, with their 8 neighbours too.
 fn interior_face_pixels(s: &Scene, clean: &[f32], n: [f64; 3], d: f64) -> Vec<usize> {
     let (w, h) = (s.intrinsics.width as usize, s.intrinsics.height as usize);
-    let on = |i: usize| clean[i] > 0.0 && plane_dist(deproject(s, i % w, i / w, clean[i] as f64), n, d).abs() < 2e-4;
+    let on = |i: usize| {
+        clean[i] > 0.0 && plane_dist(deproject(s, i % w, i / w, clean[i] as f64), n, d).abs() < 2e-4
+    };
     let mut out = Vec::new();
     for v in 3..h - 3 {
         for u in 3..w - 3 {
             let i = v * w + u;
-            if (-2i64..=2).all(|dv| (-2i64..=2).all(|du| on((i as i64 + dv * w as i64 + du) as usize))) {
+            if (-2i64..=2)
+                .all(|dv| (-2i64..=2).all(|du| on((i as i64 + dv * w as i64 + du) as usize)))
+            {
                 out.push(i);
             }
         }
@@ -71,27 +94,53 @@ fn exact_geometry_lies_on_the_true_planes_and_corners_on_the_crease() {
     let rf = s.render(0);
     for p in &truth.planes {
         let px = interior_face_pixels(&s, &rf.clean_m, p.normal, p.d);
-        assert!(px.len() > 300, "face {} shows {} interior pixels", p.name, px.len());
+        assert!(
+            px.len() > 300,
+            "face {} shows {} interior pixels",
+            p.name,
+            px.len()
+        );
         let w = s.intrinsics.width as usize;
         // Exact depth rounds to millimetres: within 0.5 mm along the ray of the plane.
         for &i in &px {
             let z = rf.frame.depth[i] as f64 / 1000.0;
             let dist = plane_dist(deproject(&s, i % w, i / w, z), p.normal, p.d).abs();
-            assert!(dist < 0.0006, "{}: pixel {i} is {dist} m off its plane", p.name);
+            assert!(
+                dist < 0.0006,
+                "{}: pixel {i} is {dist} m off its plane",
+                p.name
+            );
         }
     }
-    let len = (0..3).map(|k| (truth.end[k] - truth.start[k]).powi(2)).sum::<f64>().sqrt();
-    assert!((len - 0.40).abs() < 1e-6, "the box's top-front edge is 0.40 m long, got {len}");
+    let len = (0..3)
+        .map(|k| (truth.end[k] - truth.start[k]).powi(2))
+        .sum::<f64>()
+        .sqrt();
+    assert!(
+        (len - 0.40).abs() < 1e-6,
+        "the box's top-front edge is 0.40 m long, got {len}"
+    );
     for c in [truth.start, truth.end] {
         for p in &truth.planes {
-            assert!(plane_dist(c, p.normal, p.d).abs() < 1e-9, "corner {c:?} off plane {}", p.name);
+            assert!(
+                plane_dist(c, p.normal, p.d).abs() < 1e-9,
+                "corner {c:?} off plane {}",
+                p.name
+            );
         }
     }
-    // The crease is visible: the corner's pixel shows the box at the corner's depth.
-    for c in [truth.start, truth.end] {
+    // The crease is visible: pixels along it show the box at the crease's depth.
+    for t in [0.25, 0.5, 0.75] {
+        let c: [f64; 3] =
+            std::array::from_fn(|k| truth.start[k] + t * (truth.end[k] - truth.start[k]));
         let [u, v] = s.intrinsics.project(c).unwrap();
         let i = v.round() as usize * s.intrinsics.width as usize + u.round() as usize;
-        assert!((rf.clean_m[i] as f64 - c[2]).abs() < 0.02, "corner pixel depth {} vs corner z {}", rf.clean_m[i], c[2]);
+        assert!(
+            (rf.clean_m[i] as f64 - c[2]).abs() < 0.02,
+            "crease pixel depth {} vs crease z {}",
+            rf.clean_m[i],
+            c[2]
+        );
     }
 }
 
@@ -115,7 +164,11 @@ material = "m"
 
 #[test]
 fn axial_noise_on_a_facing_wall_at_one_metre_matches_the_model() {
-    let mut s = Scene::from_toml(&FLAT_WALL.replace("LAT", "0.5"), Path::new("flat_wall.toml")).unwrap();
+    let mut s = Scene::from_toml(
+        &FLAT_WALL.replace("LAT", "0.5"),
+        Path::new("flat_wall.toml"),
+    )
+    .unwrap();
     let (w, h) = (s.intrinsics.width as usize, s.intrinsics.height as usize);
     let (mut sum, mut sum2, mut n) = (0.0, 0.0, 0.0);
     for f in 0..3 {
@@ -134,7 +187,10 @@ fn axial_noise_on_a_facing_wall_at_one_metre_matches_the_model() {
     let sigma = (sum2 / n - mean * mean).sqrt();
     let model = noise::axial_sigma_mm(1.0, 0.0);
     assert!(mean.abs() < 0.1, "bias {mean} mm");
-    assert!((sigma - model).abs() < 0.2 * model, "measured σ {sigma:.3} mm, model {model:.3} mm");
+    assert!(
+        (sigma - model).abs() < 0.2 * model,
+        "measured σ {sigma:.3} mm, model {model:.3} mm"
+    );
 }
 
 #[test]
@@ -159,7 +215,8 @@ fn noisy_face_points_fit_the_true_plane_within_the_noise_model() {
             let q = deproject(&s, u, v, d as f64 / 1000.0);
             let ray = deproject(&s, u, v, 1.0);
             let rl = (ray[0] * ray[0] + ray[1] * ray[1] + ray[2] * ray[2]).sqrt();
-            let cos = (p.normal[0] * ray[0] + p.normal[1] * ray[1] + p.normal[2] * ray[2]).abs() / rl;
+            let cos =
+                (p.normal[0] * ray[0] + p.normal[1] * ray[1] + p.normal[2] * ray[2]).abs() / rl;
             let z = exact.clean_m[i] as f64;
             let sig = noise::axial_sigma_mm(z, cos.acos()) / 1000.0;
             // Distance to the plane of a depth error e is e·cos/ray_z-ish; normalise by the
@@ -172,7 +229,11 @@ fn noisy_face_points_fit_the_true_plane_within_the_noise_model() {
         }
         let rms = (z2 / n).sqrt();
         // Lateral jitter on a slanted face adds to the axial noise, so allow up to 2× the model.
-        assert!(n > 300.0 && rms > 0.8 && rms < 2.0, "{}: normalised residual RMS {rms:.2} over {n} pixels", p.name);
+        assert!(
+            n > 300.0 && rms > 0.8 && rms < 2.0,
+            "{}: normalised residual RMS {rms:.2} over {n} pixels",
+            p.name
+        );
     }
 }
 
@@ -190,13 +251,28 @@ fn true_fingertip_pixel_lies_on_the_rendered_hand_when_pointing() {
                 continue;
             }
             pointing += 1;
-            let (u, v) = (hand.tip_px[0].round() as usize, hand.tip_px[1].round() as usize);
+            let (u, v) = (
+                hand.tip_px[0].round() as usize,
+                hand.tip_px[1].round() as usize,
+            );
             let idx = v * w + u;
-            assert!(matches!(rf.kinds[idx], HitKind::Hand(_)), "{name} frame {i}: tip pixel does not show the hand");
-            assert!((rf.clean_m[idx] as f64 - hand.tip[2]).abs() < 0.015, "{name} frame {i}: tip depth off");
-            assert!(hand.tip_visible && hand.raised, "{name} frame {i}: {hand:?}");
+            assert!(
+                matches!(rf.kinds[idx], HitKind::Hand(_)),
+                "{name} frame {i}: tip pixel does not show the hand"
+            );
+            assert!(
+                (rf.clean_m[idx] as f64 - hand.tip[2]).abs() < 0.015,
+                "{name} frame {i}: tip depth off"
+            );
+            assert!(
+                hand.tip_visible && hand.raised,
+                "{name} frame {i}: {hand:?}"
+            );
         }
-        assert!(pointing >= 4, "{name}: only {pointing} sampled pointing frames");
+        assert!(
+            pointing >= 4,
+            "{name}: only {pointing} sampled pointing frames"
+        );
     }
 }
 
@@ -206,7 +282,10 @@ fn teach_scenes_have_edges_and_enough_frames() {
         let s = Scene::builtin(name).unwrap();
         assert!(s.frame_count() >= 90, "{name}");
         let t = s.truth_header();
-        let len = (0..3).map(|k| (t.end[k] - t.start[k]).powi(2)).sum::<f64>().sqrt();
+        let len = (0..3)
+            .map(|k| (t.end[k] - t.start[k]).powi(2))
+            .sum::<f64>()
+            .sqrt();
         assert!(len > 0.3, "{name}: edge {len} m");
     }
     let g = Scene::builtin("gestures").unwrap();

@@ -35,7 +35,10 @@ pub struct Input {
 }
 
 fn numeric_key(p: &Path) -> (u64, String) {
-    let stem = p.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+    let stem = p
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default();
     (stem.parse::<u64>().unwrap_or(u64::MAX), stem)
 }
 
@@ -70,7 +73,10 @@ impl Input {
                 }
             }
             if pngs.is_empty() {
-                return Err(IoError::format(path, "folder holds no session.json and no 16-bit depth PNG"));
+                return Err(IoError::format(
+                    path,
+                    "folder holds no session.json and no 16-bit depth PNG",
+                ));
             }
             pngs.sort_by_key(|p| numeric_key(p));
             let first = png::read_depth(&pngs[0], unit_mm)?;
@@ -83,7 +89,10 @@ impl Input {
                 source: Source::Pngs(pngs),
             });
         }
-        let ext = path.extension().map(|e| e.to_string_lossy().to_ascii_lowercase()).unwrap_or_default();
+        let ext = path
+            .extension()
+            .map(|e| e.to_string_lossy().to_ascii_lowercase())
+            .unwrap_or_default();
         match ext.as_str() {
             "png" => {
                 let (w, h, kind) = png::probe(path)?;
@@ -130,15 +139,26 @@ impl Input {
     }
 
     fn png_intrinsics(opts: InputOptions, width: u32, height: u32) -> Option<Intrinsics> {
-        opts.intrinsics.map(|[fx, fy, cx, cy]| Intrinsics { width, height, fx, fy, cx, cy })
+        opts.intrinsics.map(|[fx, fy, cx, cy]| Intrinsics {
+            width,
+            height,
+            fx,
+            fy,
+            cx,
+            cy,
+        })
     }
 
     /// Intrinsics, or an error telling the user how to give them.
     pub fn require_intrinsics(&self) -> Result<Intrinsics, IoError> {
         let k = self.intrinsics.ok_or_else(|| {
-            IoError::format(&self.path, "no intrinsics known for this input: pass --intrinsics fx,fy,cx,cy")
+            IoError::format(
+                &self.path,
+                "no intrinsics known for this input: pass --intrinsics fx,fy,cx,cy",
+            )
         })?;
-        k.validate().map_err(|m| IoError::format(&self.path, format!("intrinsics: {m}")))?;
+        k.validate()
+            .map_err(|m| IoError::format(&self.path, format!("intrinsics: {m}")))?;
         Ok(k)
     }
 
@@ -169,7 +189,9 @@ impl Input {
         match &self.source {
             Source::Session(s) => s.load(i),
             Source::Pngs(paths) => {
-                let p = paths.get(i).ok_or_else(|| IoError::format(&self.path, format!("no frame {i}")))?;
+                let p = paths
+                    .get(i)
+                    .ok_or_else(|| IoError::format(&self.path, format!("no frame {i}")))?;
                 let img = png::read_depth(p, self.unit_mm)?;
                 if let Some(k) = &self.intrinsics {
                     if (img.width, img.height) != (k.width, k.height) {

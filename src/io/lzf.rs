@@ -46,7 +46,10 @@ pub fn decompress(input: &[u8], out_len: usize) -> Result<Vec<u8>, String> {
         }
     }
     if out.len() != out_len {
-        return Err(format!("decompressed {} bytes, header announced {out_len}", out.len()));
+        return Err(format!(
+            "decompressed {} bytes, header announced {out_len}",
+            out.len()
+        ));
     }
     Ok(out)
 }

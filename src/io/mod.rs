@@ -24,7 +24,9 @@ pub enum IoError {
     Png { path: PathBuf, msg: String },
     #[error("{path}: {msg}")]
     Format { path: PathBuf, msg: String },
-    #[error("{path}: frame is {got_w}×{got_h}, but the session's intrinsics say {want_w}×{want_h}")]
+    #[error(
+        "{path}: frame is {got_w}×{got_h}, but the session's intrinsics say {want_w}×{want_h}"
+    )]
     WrongSize {
         path: PathBuf,
         got_w: u32,
@@ -42,18 +44,30 @@ pub enum IoError {
 
 impl IoError {
     pub(crate) fn os(path: &Path, source: std::io::Error) -> Self {
-        IoError::Os { path: path.to_path_buf(), source }
+        IoError::Os {
+            path: path.to_path_buf(),
+            source,
+        }
     }
     pub(crate) fn format(path: &Path, msg: impl Into<String>) -> Self {
-        IoError::Format { path: path.to_path_buf(), msg: msg.into() }
+        IoError::Format {
+            path: path.to_path_buf(),
+            msg: msg.into(),
+        }
     }
 }
 
 /// Writes `bytes` to `path` through a temporary file in the same folder and a rename, so a reader
 /// never sees a half-written file and a failure leaves nothing behind.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), IoError> {
-    let dir = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
-    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+    let dir = path
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
     let tmp = dir.join(format!(".{name}.partial-{}", std::process::id()));
     let res = std::fs::write(&tmp, bytes).and_then(|_| std::fs::rename(&tmp, path));
     if let Err(e) = res {

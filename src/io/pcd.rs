@@ -29,7 +29,10 @@ struct Field {
 }
 
 fn field_err(path: &Path, msg: impl Into<String>) -> IoError {
-    IoError::PcdField { path: path.to_path_buf(), msg: msg.into() }
+    IoError::PcdField {
+        path: path.to_path_buf(),
+        msg: msg.into(),
+    }
 }
 
 /// Reads a PCD file. Only the x, y, z fields are kept; they must be float (F4 or F8).
@@ -54,7 +57,11 @@ fn parse(path: &Path, bytes: &[u8]) -> Result<Cloud, IoError> {
         if pos >= bytes.len() {
             return Err(IoError::format(path, "header ends before its DATA line"));
         }
-        let end = bytes[pos..].iter().position(|&b| b == b'\n').map(|e| pos + e).unwrap_or(bytes.len());
+        let end = bytes[pos..]
+            .iter()
+            .position(|&b| b == b'\n')
+            .map(|e| pos + e)
+            .unwrap_or(bytes.len());
         let line = std::str::from_utf8(&bytes[pos..end])
             .map_err(|_| IoError::format(path, "header is not text"))?
             .trim();
@@ -66,7 +73,8 @@ fn parse(path: &Path, bytes: &[u8]) -> Result<Cloud, IoError> {
         let key = it.next().unwrap_or("").to_ascii_uppercase();
         let rest: Vec<&str> = it.collect();
         let num = |s: &str| -> Result<usize, IoError> {
-            s.parse::<usize>().map_err(|_| IoError::format(path, format!("{key}: '{s}' is not a count")))
+            s.parse::<usize>()
+                .map_err(|_| IoError::format(path, format!("{key}: '{s}' is not a count")))
         };
         match key.as_str() {
             "VERSION" | "VIEWPOINT" => {}
@@ -95,18 +103,29 @@ fn parse(path: &Path, bytes: &[u8]) -> Result<Cloud, IoError> {
                     Some("binary") => Encoding::Binary,
                     Some("binary_compressed") => Encoding::BinaryCompressed,
                     other => {
-                        return Err(IoError::format(path, format!("unknown DATA encoding {other:?}")))
+                        return Err(IoError::format(
+                            path,
+                            format!("unknown DATA encoding {other:?}"),
+                        ))
                     }
                 };
                 break;
             }
-            other => return Err(IoError::format(path, format!("unknown header line '{other}'"))),
+            other => {
+                return Err(IoError::format(
+                    path,
+                    format!("unknown header line '{other}'"),
+                ))
+            }
         }
     }
     if counts.is_empty() {
         counts = vec![1; fields.len()];
     }
-    if fields.is_empty() || sizes.len() != fields.len() || types.len() != fields.len() || counts.len() != fields.len()
+    if fields.is_empty()
+        || sizes.len() != fields.len()
+        || types.len() != fields.len()
+        || counts.len() != fields.len()
     {
         return Err(IoError::format(
             path,
@@ -120,7 +139,12 @@ fn parse(path: &Path, bytes: &[u8]) -> Result<Cloud, IoError> {
         ));
     }
     let fields: Vec<Field> = (0..fields.len())
-        .map(|i| Field { name: fields[i].clone(), size: sizes[i], kind: types[i], count: counts[i] })
+        .map(|i| Field {
+            name: fields[i].clone(),
+            size: sizes[i],
+            kind: types[i],
+            count: counts[i],
+        })
         .collect();
     for f in &fields {
         let ok = match f.kind {
@@ -131,7 +155,10 @@ fn parse(path: &Path, bytes: &[u8]) -> Result<Cloud, IoError> {
         if !ok || f.count == 0 {
             return Err(field_err(
                 path,
-                format!("field '{}' has TYPE {} SIZE {} COUNT {}", f.name, f.kind, f.size, f.count),
+                format!(
+                    "field '{}' has TYPE {} SIZE {} COUNT {}",
+                    f.name, f.kind, f.size, f.count
+                ),
             ));
         }
     }
@@ -139,25 +166,42 @@ fn parse(path: &Path, bytes: &[u8]) -> Result<Cloud, IoError> {
     let height = height.unwrap_or(1);
     let n = points.unwrap_or(width * height);
     if n != width * height || n == 0 {
-        return Err(IoError::format(path, format!("POINTS {n} is not WIDTH×HEIGHT = {width}×{height}")));
+        return Err(IoError::format(
+            path,
+            format!("POINTS {n} is not WIDTH×HEIGHT = {width}×{height}"),
+        ));
     }
     if n > 64 << 20 {
-        return Err(IoError::format(path, format!("{n} points is more than this reader accepts")));
+        return Err(IoError::format(
+            path,
+            format!("{n} points is more than this reader accepts"),
+        ));
     }
     let idx = |name: &str| -> Result<usize, IoError> {
-        let i = fields
-            .iter()
-            .position(|f| f.name == name)
-            .ok_or_else(|| field_err(path, format!("no '{name}' field (fields: {})", names(&fields))))?;
+        let i = fields.iter().position(|f| f.name == name).ok_or_else(|| {
+            field_err(
+                path,
+                format!("no '{name}' field (fields: {})", names(&fields)),
+            )
+        })?;
         if fields[i].kind != 'F' || fields[i].count != 1 {
-            return Err(field_err(path, format!("coordinate '{name}' must be a single float (F4 or F8)")));
+            return Err(field_err(
+                path,
+                format!("coordinate '{name}' must be a single float (F4 or F8)"),
+            ));
         }
         Ok(i)
     };
     let xyz = [idx("x")?, idx("y")?, idx("z")?];
     let stride: usize = fields.iter().map(|f| f.size * f.count).sum();
-    let offsets: Vec<usize> =
-        fields.iter().scan(0, |acc, f| { let o = *acc; *acc += f.size * f.count; Some(o) }).collect();
+    let offsets: Vec<usize> = fields
+        .iter()
+        .scan(0, |acc, f| {
+            let o = *acc;
+            *acc += f.size * f.count;
+            Some(o)
+        })
+        .collect();
     let data = &bytes[pos..];
     let mut pts = vec![[f32::NAN; 3]; n];
     let read_f = |b: &[u8], size: usize| -> f32 {
@@ -169,15 +213,22 @@ fn parse(path: &Path, bytes: &[u8]) -> Result<Cloud, IoError> {
     };
     match encoding {
         Encoding::Ascii => {
-            let text = std::str::from_utf8(data).map_err(|_| IoError::format(path, "ascii data is not text"))?;
+            let text = std::str::from_utf8(data)
+                .map_err(|_| IoError::format(path, "ascii data is not text"))?;
             let mut lines = text.lines().filter(|l| !l.trim().is_empty());
             let per_point: usize = fields.iter().map(|f| f.count).sum();
-            let col: Vec<usize> =
-                fields.iter().scan(0, |acc, f| { let o = *acc; *acc += f.count; Some(o) }).collect();
+            let col: Vec<usize> = fields
+                .iter()
+                .scan(0, |acc, f| {
+                    let o = *acc;
+                    *acc += f.count;
+                    Some(o)
+                })
+                .collect();
             for (i, p) in pts.iter_mut().enumerate() {
-                let line = lines
-                    .next()
-                    .ok_or_else(|| IoError::format(path, format!("data ends after {i} of {n} points")))?;
+                let line = lines.next().ok_or_else(|| {
+                    IoError::format(path, format!("data ends after {i} of {n} points"))
+                })?;
                 let vals: Vec<&str> = line.split_whitespace().collect();
                 if vals.len() != per_point {
                     return Err(IoError::format(
@@ -190,8 +241,9 @@ fn parse(path: &Path, bytes: &[u8]) -> Result<Cloud, IoError> {
                     p[k] = if s.eq_ignore_ascii_case("nan") {
                         f32::NAN
                     } else {
-                        s.parse::<f32>()
-                            .map_err(|_| IoError::format(path, format!("point {i}: '{s}' is not a number")))?
+                        s.parse::<f32>().map_err(|_| {
+                            IoError::format(path, format!("point {i}: '{s}' is not a number"))
+                        })?
                     };
                 }
             }
@@ -200,7 +252,11 @@ fn parse(path: &Path, bytes: &[u8]) -> Result<Cloud, IoError> {
             if data.len() < n * stride {
                 return Err(IoError::format(
                     path,
-                    format!("binary data is {} bytes, {n} points need {}", data.len(), n * stride),
+                    format!(
+                        "binary data is {} bytes, {n} points need {}",
+                        data.len(),
+                        n * stride
+                    ),
                 ));
             }
             for (i, p) in pts.iter_mut().enumerate() {
@@ -212,14 +268,20 @@ fn parse(path: &Path, bytes: &[u8]) -> Result<Cloud, IoError> {
         }
         Encoding::BinaryCompressed => {
             if data.len() < 8 {
-                return Err(IoError::format(path, "binary_compressed data has no size header"));
+                return Err(IoError::format(
+                    path,
+                    "binary_compressed data has no size header",
+                ));
             }
             let csize = u32::from_le_bytes([data[0], data[1], data[2], data[3]]) as usize;
             let usize_ = u32::from_le_bytes([data[4], data[5], data[6], data[7]]) as usize;
             if data.len() < 8 + csize {
                 return Err(IoError::format(
                     path,
-                    format!("compressed data is {} bytes, header says {csize}", data.len() - 8),
+                    format!(
+                        "compressed data is {} bytes, header says {csize}",
+                        data.len() - 8
+                    ),
                 ));
             }
             if usize_ != n * stride {
@@ -240,11 +302,18 @@ fn parse(path: &Path, bytes: &[u8]) -> Result<Cloud, IoError> {
             }
         }
     }
-    Ok(Cloud { width: width as u32, height: height as u32, points: pts })
+    Ok(Cloud {
+        width: width as u32,
+        height: height as u32,
+        points: pts,
+    })
 }
 
 fn names(f: &[Field]) -> String {
-    f.iter().map(|f| f.name.as_str()).collect::<Vec<_>>().join(" ")
+    f.iter()
+        .map(|f| f.name.as_str())
+        .collect::<Vec<_>>()
+        .join(" ")
 }
 
 /// Writes an organized x y z float cloud (atomically).
@@ -266,7 +335,13 @@ pub fn write(path: &Path, cloud: &Cloud, enc: Encoding) -> Result<(), IoError> {
     match enc {
         Encoding::Ascii => {
             for p in &cloud.points {
-                let s = |v: f32| if v.is_nan() { "nan".to_string() } else { format!("{v:?}") };
+                let s = |v: f32| {
+                    if v.is_nan() {
+                        "nan".to_string()
+                    } else {
+                        format!("{v:?}")
+                    }
+                };
                 out.extend_from_slice(format!("{} {} {}\n", s(p[0]), s(p[1]), s(p[2])).as_bytes());
             }
         }
@@ -321,7 +396,10 @@ impl Cloud {
             if !(p[0].is_finite() && p[1].is_finite() && p[2].is_finite()) || p[2] <= 0.0 {
                 continue;
             }
-            let (u, v) = ((i % self.width as usize) as f64, (i / self.width as usize) as f64);
+            let (u, v) = (
+                (i % self.width as usize) as f64,
+                (i / self.width as usize) as f64,
+            );
             let (a, b) = (p[0] as f64 / p[2] as f64, p[1] as f64 / p[2] as f64);
             for (s, x, y) in [(&mut su, a, u), (&mut sv, b, v)] {
                 s[0] += x;
@@ -333,7 +411,9 @@ impl Cloud {
             count += 1;
         }
         if count < 10 {
-            return Err(format!("only {count} valid points, too few to estimate intrinsics"));
+            return Err(format!(
+                "only {count} valid points, too few to estimate intrinsics"
+            ));
         }
         let fit = |s: [f64; 5]| -> Option<(f64, f64)> {
             let det = s[4] * s[1] - s[0] * s[0];
@@ -346,7 +426,14 @@ impl Cloud {
         };
         let (fx, cx) = fit(su).ok_or("points do not spread horizontally")?;
         let (fy, cy) = fit(sv).ok_or("points do not spread vertically")?;
-        let k = Intrinsics { width: self.width, height: self.height, fx, fy, cx, cy };
+        let k = Intrinsics {
+            width: self.width,
+            height: self.height,
+            fx,
+            fy,
+            cx,
+            cy,
+        };
         k.validate()?;
         Ok(k)
     }

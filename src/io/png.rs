@@ -41,7 +41,10 @@ pub fn probe(path: &Path) -> Result<(u32, u32, PngKind), IoError> {
 }
 
 fn png_err(path: &Path, e: image::ImageError) -> IoError {
-    IoError::Png { path: path.to_path_buf(), msg: e.to_string() }
+    IoError::Png {
+        path: path.to_path_buf(),
+        msg: e.to_string(),
+    }
 }
 
 /// Reads a 16-bit grayscale PNG whose values are in units of `unit_mm` millimetres and converts
@@ -51,7 +54,10 @@ fn png_err(path: &Path, e: image::ImageError) -> IoError {
 /// Missing, corrupt or truncated files, and images that are not 16-bit single-channel.
 pub fn read_depth(path: &Path, unit_mm: f64) -> Result<DepthImage, IoError> {
     if !(unit_mm.is_finite() && unit_mm > 0.0) {
-        return Err(IoError::format(path, format!("depth unit {unit_mm} mm is not a positive number")));
+        return Err(IoError::format(
+            path,
+            format!("depth unit {unit_mm} mm is not a positive number"),
+        ));
     }
     let bytes = std::fs::read(path).map_err(|e| IoError::os(path, e))?;
     let img = image::load_from_memory_with_format(&bytes, image::ImageFormat::Png)
@@ -62,7 +68,10 @@ pub fn read_depth(path: &Path, unit_mm: f64) -> Result<DepthImage, IoError> {
         other => {
             return Err(IoError::format(
                 path,
-                format!("expected a 16-bit grayscale depth PNG, found {:?}", other.color()),
+                format!(
+                    "expected a 16-bit grayscale depth PNG, found {:?}",
+                    other.color()
+                ),
             ))
         }
     };
@@ -80,13 +89,20 @@ pub fn read_depth(path: &Path, unit_mm: f64) -> Result<DepthImage, IoError> {
             })
             .collect()
     };
-    Ok(DepthImage { width: w, height: h, depth })
+    Ok(DepthImage {
+        width: w,
+        height: h,
+        depth,
+    })
 }
 
 /// Encodes a depth image in millimetres as 16-bit grayscale PNG bytes.
 pub fn encode_depth(width: u32, height: u32, depth: &[u16]) -> Result<Vec<u8>, String> {
     if depth.len() != width as usize * height as usize {
-        return Err(format!("{} samples for a {width}×{height} image", depth.len()));
+        return Err(format!(
+            "{} samples for a {width}×{height} image",
+            depth.len()
+        ));
     }
     let mut out = Vec::new();
     let enc = image::codecs::png::PngEncoder::new_with_quality(

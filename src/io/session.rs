@@ -102,21 +102,32 @@ impl Session {
                 format!("format is '{}', expected '{SESSION_FORMAT}'", doc.format),
             ));
         }
-        doc.intrinsics.validate().map_err(|m| IoError::format(&path, format!("intrinsics: {m}")))?;
+        doc.intrinsics
+            .validate()
+            .map_err(|m| IoError::format(&path, format!("intrinsics: {m}")))?;
         for f in &doc.frames {
             if f.depth.contains("..") || Path::new(&f.depth).is_absolute() {
                 return Err(IoError::format(
                     &path,
-                    format!("frame {}: depth path '{}' leaves the session directory", f.index, f.depth),
+                    format!(
+                        "frame {}: depth path '{}' leaves the session directory",
+                        f.index, f.depth
+                    ),
                 ));
             }
             if !f.t_ms.is_finite() {
-                return Err(IoError::format(&path, format!("frame {}: t_ms is not finite", f.index)));
+                return Err(IoError::format(
+                    &path,
+                    format!("frame {}: t_ms is not finite", f.index),
+                ));
             }
             for b in &f.bodies {
                 for (name, j) in &b.joints {
                     if !is_joint_name(name) {
-                        return Err(IoError::UnknownJoint { path: path.clone(), name: name.clone() });
+                        return Err(IoError::UnknownJoint {
+                            path: path.clone(),
+                            name: name.clone(),
+                        });
                     }
                     if j.p.iter().any(|c| !c.is_finite()) {
                         return Err(IoError::format(
@@ -127,7 +138,10 @@ impl Session {
                 }
             }
         }
-        Ok(Session { dir: dir.to_path_buf(), doc })
+        Ok(Session {
+            dir: dir.to_path_buf(),
+            doc,
+        })
     }
 
     /// Number of frames.
@@ -143,7 +157,10 @@ impl Session {
     /// Loads frame `i` (position in the list, not its `index` field) with its depth image.
     pub fn load(&self, i: usize) -> Result<Frame, IoError> {
         let entry = self.doc.frames.get(i).ok_or_else(|| {
-            IoError::format(&self.dir, format!("frame {i} requested, session has {}", self.len()))
+            IoError::format(
+                &self.dir,
+                format!("frame {i} requested, session has {}", self.len()),
+            )
         })?;
         let path = self.dir.join(&entry.depth);
         let img = png::read_depth(&path, 1.0)?;
@@ -193,10 +210,14 @@ impl SessionWriter {
     /// Starts a session at `dir`. An existing `dir` is replaced only when it is empty or holds a
     /// session (a `session.json`); anything else is refused.
     pub fn create(dir: &Path, sensor: &str, intrinsics: Intrinsics) -> Result<Self, IoError> {
-        intrinsics.validate().map_err(|m| IoError::format(dir, format!("intrinsics: {m}")))?;
+        intrinsics
+            .validate()
+            .map_err(|m| IoError::format(dir, format!("intrinsics: {m}")))?;
         if dir.exists() {
             let is_session = dir.join("session.json").exists();
-            let is_empty = std::fs::read_dir(dir).map(|mut r| r.next().is_none()).unwrap_or(false);
+            let is_empty = std::fs::read_dir(dir)
+                .map(|mut r| r.next().is_none())
+                .unwrap_or(false);
             if !(is_session || is_empty) {
                 return Err(IoError::Overwrite {
                     path: dir.to_path_buf(),
@@ -204,7 +225,10 @@ impl SessionWriter {
                 });
             }
         }
-        let name = dir.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or("session".into());
+        let name = dir
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or("session".into());
         let tmp = dir.with_file_name(format!(".{name}.partial"));
         if tmp.exists() {
             std::fs::remove_dir_all(&tmp).map_err(|e| IoError::os(&tmp, e))?;
@@ -255,15 +279,16 @@ impl SessionWriter {
     /// Writes `truth.json`.
     pub fn write_truth(&mut self, truth: &Truth) -> Result<(), IoError> {
         let path = self.tmp.join("truth.json");
-        let text = serde_json::to_string_pretty(truth).map_err(|e| IoError::format(&path, e.to_string()))?;
+        let text = serde_json::to_string_pretty(truth)
+            .map_err(|e| IoError::format(&path, e.to_string()))?;
         super::write_atomic(&path, text.as_bytes())
     }
 
     /// Writes session.json and moves the finished session into place.
     pub fn finish(mut self) -> Result<PathBuf, IoError> {
         let path = self.tmp.join("session.json");
-        let text =
-            serde_json::to_string_pretty(&self.doc).map_err(|e| IoError::format(&path, e.to_string()))?;
+        let text = serde_json::to_string_pretty(&self.doc)
+            .map_err(|e| IoError::format(&path, e.to_string()))?;
         super::write_atomic(&path, text.as_bytes())?;
         if self.dir.exists() {
             std::fs::remove_dir_all(&self.dir).map_err(|e| IoError::os(&self.dir, e))?;

@@ -182,9 +182,17 @@ pub enum ObjectConfig {
         material: String,
     },
     /// The horizontal table top at `height`, infinite.
-    Table { name: String, height: f64, material: String },
+    Table {
+        name: String,
+        height: f64,
+        material: String,
+    },
     /// A vertical wall at world y = `y`, facing −y, infinite.
-    Wall { name: String, y: f64, material: String },
+    Wall {
+        name: String,
+        y: f64,
+        material: String,
+    },
 }
 
 impl ObjectConfig {

@@ -43,7 +43,10 @@ impl Shape {
                     return None;
                 }
                 let t = -(n.dot(o) + d) / den;
-                (t > tmin).then(|| Hit { t, normal: face_origin(n, dir) })
+                (t > tmin).then(|| Hit {
+                    t,
+                    normal: face_origin(n, dir),
+                })
             }
             Shape::Box { c, r, h } => {
                 let lo = r.transpose() * (o - c);
@@ -75,17 +78,32 @@ impl Shape {
                 if t0 > t1 {
                     return None;
                 }
-                let (t, k) = if t0 > tmin { (t0, axis0) } else if t1 > tmin { (t1, axis1) } else { return None };
+                let (t, k) = if t0 > tmin {
+                    (t0, axis0)
+                } else if t1 > tmin {
+                    (t1, axis1)
+                } else {
+                    return None;
+                };
                 let n = r.col(k);
-                Some(Hit { t, normal: face_origin(n, dir) })
+                Some(Hit {
+                    t,
+                    normal: face_origin(n, dir),
+                })
             }
-            Shape::Sphere { c, r } => sphere_hit(o - c, dir, r, tmin).map(|(t, p)| Hit { t, normal: p.normalize() }),
+            Shape::Sphere { c, r } => sphere_hit(o - c, dir, r, tmin).map(|(t, p)| Hit {
+                t,
+                normal: p.normalize(),
+            }),
             Shape::Ellipsoid { c, r, s } => {
                 let lo = (r.transpose() * (o - c)) / s;
                 let ld = (r.transpose() * dir) / s;
                 let (t, p) = sphere_hit(lo, ld, 1.0, tmin)?;
                 let n = r * (p / s);
-                Some(Hit { t, normal: face_origin(n.normalize(), dir) })
+                Some(Hit {
+                    t,
+                    normal: face_origin(n.normalize(), dir),
+                })
             }
             Shape::Capsule { a, b, r } => capsule_hit(o, dir, a, b, r, tmin),
         }
@@ -157,7 +175,10 @@ fn capsule_hit(o: DVec3, d: DVec3, pa: DVec3, pb: DVec3, r: f64, tmin: f64) -> O
     let p = o + rd * t;
     let y = ((p - pa).dot(ba) / baba).clamp(0.0, 1.0);
     let n = (p - (pa + ba * y)).normalize();
-    Some(Hit { t: t / dl, normal: n })
+    Some(Hit {
+        t: t / dl,
+        normal: n,
+    })
 }
 
 #[cfg(test)]
@@ -168,19 +189,41 @@ mod tests {
     fn plane_box_capsule_sphere_hits() {
         let o = DVec3::ZERO;
         let d = DVec3::new(0.0, 0.0, 1.0);
-        let p = Shape::Plane { n: DVec3::new(0.0, 0.0, -1.0), d: 2.0 };
+        let p = Shape::Plane {
+            n: DVec3::new(0.0, 0.0, -1.0),
+            d: 2.0,
+        };
         assert!((p.intersect(o, d, 0.0).unwrap().t - 2.0).abs() < 1e-12);
-        let b = Shape::Box { c: DVec3::new(0.0, 0.0, 1.0), r: DMat3::IDENTITY, h: DVec3::splat(0.1) };
+        let b = Shape::Box {
+            c: DVec3::new(0.0, 0.0, 1.0),
+            r: DMat3::IDENTITY,
+            h: DVec3::splat(0.1),
+        };
         let h = b.intersect(o, d, 0.0).unwrap();
         assert!((h.t - 0.9).abs() < 1e-12 && h.normal.z < -0.99);
-        let c = Shape::Capsule { a: DVec3::new(-1.0, 0.0, 1.0), b: DVec3::new(1.0, 0.0, 1.0), r: 0.05 };
+        let c = Shape::Capsule {
+            a: DVec3::new(-1.0, 0.0, 1.0),
+            b: DVec3::new(1.0, 0.0, 1.0),
+            r: 0.05,
+        };
         assert!((c.intersect(o, d, 0.0).unwrap().t - 0.95).abs() < 1e-9);
         // End cap: axis along z, ray hits the near cap sphere.
-        let c2 = Shape::Capsule { a: DVec3::new(0.0, 0.0, 1.0), b: DVec3::new(0.0, 0.0, 2.0), r: 0.05 };
+        let c2 = Shape::Capsule {
+            a: DVec3::new(0.0, 0.0, 1.0),
+            b: DVec3::new(0.0, 0.0, 2.0),
+            r: 0.05,
+        };
         assert!((c2.intersect(o, d, 0.0).unwrap().t - 0.95).abs() < 1e-9);
-        let s = Shape::Sphere { c: DVec3::new(0.0, 0.0, 3.0), r: 0.5 };
+        let s = Shape::Sphere {
+            c: DVec3::new(0.0, 0.0, 3.0),
+            r: 0.5,
+        };
         assert!((s.intersect(o, d * 2.0, 0.0).unwrap().t - 1.25).abs() < 1e-12);
-        let e = Shape::Ellipsoid { c: DVec3::new(0.0, 0.0, 3.0), r: DMat3::IDENTITY, s: DVec3::new(1.0, 1.0, 0.25) };
+        let e = Shape::Ellipsoid {
+            c: DVec3::new(0.0, 0.0, 3.0),
+            r: DMat3::IDENTITY,
+            s: DVec3::new(1.0, 1.0, 0.25),
+        };
         assert!((e.intersect(o, d, 0.0).unwrap().t - 2.75).abs() < 1e-12);
         assert!(s.intersect(o, DVec3::new(1.0, 0.0, 0.0), 0.0).is_none());
     }

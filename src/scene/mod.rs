@@ -31,8 +31,17 @@ pub enum SceneError {
 
 /// The built-in scenes shipped in `scenes/`, compiled in so `pointpath teach` runs with no files.
 pub const BUILTIN: [(&str, &str); 4] = [
-    ("cardboard_box", include_str!("../../scenes/cardboard_box.toml")),
-    ("aluminium_angle", include_str!("../../scenes/aluminium_angle.toml")),
-    ("aluminium_treated", include_str!("../../scenes/aluminium_treated.toml")),
+    (
+        "cardboard_box",
+        include_str!("../../scenes/cardboard_box.toml"),
+    ),
+    (
+        "aluminium_angle",
+        include_str!("../../scenes/aluminium_angle.toml"),
+    ),
+    (
+        "aluminium_treated",
+        include_str!("../../scenes/aluminium_treated.toml"),
+    ),
     ("gestures", include_str!("../../scenes/gestures.toml")),
 ];

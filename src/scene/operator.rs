@@ -16,7 +16,13 @@ pub enum Gesture {
 }
 
 impl Gesture {
-    pub const ALL: [Gesture; 5] = [Gesture::Fist, Gesture::Point, Gesture::Pistol, Gesture::Rock, Gesture::Open];
+    pub const ALL: [Gesture; 5] = [
+        Gesture::Fist,
+        Gesture::Point,
+        Gesture::Pistol,
+        Gesture::Rock,
+        Gesture::Open,
+    ];
 
     /// Lower-case name used in files.
     pub fn name(self) -> &'static str {
@@ -34,7 +40,9 @@ impl Gesture {
         Gesture::ALL
             .into_iter()
             .find(|g| g.name() == s)
-            .ok_or_else(|| format!("unknown gesture '{s}' (expected fist, point, pistol, rock or open)"))
+            .ok_or_else(|| {
+                format!("unknown gesture '{s}' (expected fist, point, pistol, rock or open)")
+            })
     }
 
     /// Extended fingers: thumb, index, middle, ring, little.
@@ -135,9 +143,17 @@ pub fn build_hand(p: &HandPose) -> HandModel {
     let mut tips = [DVec3::ZERO; 5];
     let mut tip_len = [0.0f64; 5];
     for k in 1..5 {
-        let spread: f64 = if open { [0.0, 0.14, 0.0, -0.14, -0.28][k] } else { 0.0 };
+        let spread: f64 = if open {
+            [0.0, 0.14, 0.0, -0.14, -0.28][k]
+        } else {
+            0.0
+        };
         let d0 = p.f * spread.cos() + p.s * spread.sin();
-        let joints: [f64; 3] = if ext[k] { [0.0, 0.04, 0.03] } else { [1.45, 1.65, 1.0] };
+        let joints: [f64; 3] = if ext[k] {
+            [0.0, 0.04, 0.03]
+        } else {
+            [1.45, 1.65, 1.0]
+        };
         let mut pos = p.palm + p.f * 0.040 + p.s * BASE_S[k];
         let mut phi = 0.0;
         let mut last_dir = d0;
@@ -145,7 +161,11 @@ pub fn build_hand(p: &HandPose) -> HandModel {
             phi += joints[j];
             let dir = d0 * phi.cos() + p.n * phi.sin();
             let end = pos + dir * LEN[k][j];
-            shapes.push(Shape::Capsule { a: pos, b: end, r: RAD[k][j] });
+            shapes.push(Shape::Capsule {
+                a: pos,
+                b: end,
+                r: RAD[k][j],
+            });
             pos = end;
             last_dir = dir;
         }
@@ -156,23 +176,37 @@ pub fn build_hand(p: &HandPose) -> HandModel {
     // Thumb: two phalanges from the palm's thumb side.
     let tb = p.palm - p.f * 0.020 + p.s * BASE_S[0];
     let dirs = if ext[0] {
-        let d = if p.gesture == Gesture::Pistol { p.f * 0.25 + p.s * 0.97 } else { p.f * 0.6 + p.s * 0.8 };
+        let d = if p.gesture == Gesture::Pistol {
+            p.f * 0.25 + p.s * 0.97
+        } else {
+            p.f * 0.6 + p.s * 0.8
+        };
         let d = d.normalize();
         [d, d]
     } else {
-        [(p.f * 0.7 + p.s * 0.2 + p.n * 0.6).normalize(), (p.f * 0.3 - p.s * 0.8 + p.n * 0.5).normalize()]
+        [
+            (p.f * 0.7 + p.s * 0.2 + p.n * 0.6).normalize(),
+            (p.f * 0.3 - p.s * 0.8 + p.n * 0.5).normalize(),
+        ]
     };
     let mut pos = tb;
     for j in 0..2 {
         let end = pos + dirs[j] * LEN[0][j];
-        shapes.push(Shape::Capsule { a: pos, b: end, r: RAD[0][j] });
+        shapes.push(Shape::Capsule {
+            a: pos,
+            b: end,
+            r: RAD[0][j],
+        });
         pos = end;
     }
     tips[0] = pos;
     let knuckles = p.palm + p.f * (PALM_SEMI[0] + 0.012);
     let (tip, tip_radius) = if ext[1] {
         (tips[1], RAD[1][2])
-    } else if let Some(k) = (0..5).filter(|&k| ext[k]).max_by(|&a, &b| tip_len[a].total_cmp(&tip_len[b])) {
+    } else if let Some(k) = (0..5)
+        .filter(|&k| ext[k])
+        .max_by(|&a, &b| tip_len[a].total_cmp(&tip_len[b]))
+    {
         (tips[k], RAD[k][if k == 0 { 1 } else { 2 }])
     } else {
         (knuckles, 0.0)
@@ -216,7 +250,13 @@ impl Body {
         let a = cfg.facing_deg.to_radians();
         let fwd = DVec3::new(a.cos(), a.sin(), 0.0);
         let up = DVec3::Z;
-        Body { right: fwd.cross(up), fwd, up, k: cfg.height / 1.78, base: DVec3::new(cfg.position[0], cfg.position[1], 0.0) }
+        Body {
+            right: fwd.cross(up),
+            fwd,
+            up,
+            k: cfg.height / 1.78,
+            base: DVec3::new(cfg.position[0], cfg.position[1], 0.0),
+        }
     }
     fn moved(&self, pos: Option<[f64; 2]>) -> Body {
         let mut b = Body { ..*self };
@@ -242,7 +282,11 @@ fn hand_frame(side: Side, f: DVec3, palm: DVec3, cam: DVec3, roll: f64) -> (DVec
     let n0 = n.normalize();
     let b = f.cross(n0);
     let n = n0 * roll.cos() + b * roll.sin();
-    let s = if side == Side::Right { f.cross(n) } else { n.cross(f) };
+    let s = if side == Side::Right {
+        f.cross(n)
+    } else {
+        n.cross(f)
+    };
     (n, s)
 }
 
@@ -253,8 +297,18 @@ struct KeyPose {
     gesture: Gesture,
 }
 
-fn key_pose(body: &Body, side: Side, keys: &[super::config::Keyframe], idx: usize, cam: DVec3) -> Result<KeyPose, String> {
-    let key: &HandKey = if side == Side::Right { &keys[idx].right } else { &keys[idx].left };
+fn key_pose(
+    body: &Body,
+    side: Side,
+    keys: &[super::config::Keyframe],
+    idx: usize,
+    cam: DVec3,
+) -> Result<KeyPose, String> {
+    let key: &HandKey = if side == Side::Right {
+        &keys[idx].right
+    } else {
+        &keys[idx].left
+    };
     let gesture = Gesture::parse(&key.gesture)?;
     if key.hold {
         if idx == 0 {
@@ -266,9 +320,16 @@ fn key_pose(body: &Body, side: Side, keys: &[super::config::Keyframe], idx: usiz
     let body = &body.moved(keys[idx].body);
     if !key.raised {
         let palm = body.shoulder(side) - body.up * 0.58 * body.k + body.fwd * 0.06;
-        return Ok(KeyPose { palm, f: -body.up, roll: 0.0, gesture });
+        return Ok(KeyPose {
+            palm,
+            f: -body.up,
+            roll: 0.0,
+            gesture,
+        });
     }
-    let f = DVec3::from(key.dir).try_normalize().ok_or("hand 'dir' is a zero vector")?;
+    let f = DVec3::from(key.dir)
+        .try_normalize()
+        .ok_or("hand 'dir' is a zero vector")?;
     let roll = key.roll_deg.to_radians();
     let palm = match (key.pos, key.point_at) {
         (Some(p), None) => DVec3::from(p),
@@ -277,14 +338,26 @@ fn key_pose(body: &Body, side: Side, keys: &[super::config::Keyframe], idx: usiz
             let mut palm = target - f * 0.13;
             for _ in 0..3 {
                 let (n, s) = hand_frame(side, f, palm, cam, roll);
-                let m = build_hand(&HandPose { side, palm, f, n, s, gesture });
+                let m = build_hand(&HandPose {
+                    side,
+                    palm,
+                    f,
+                    n,
+                    s,
+                    gesture,
+                });
                 palm += target - m.tip;
             }
             palm
         }
         _ => return Err("a raised hand needs exactly one of 'pos' and 'point_at'".into()),
     };
-    Ok(KeyPose { palm, f, roll, gesture })
+    Ok(KeyPose {
+        palm,
+        f,
+        roll,
+        gesture,
+    })
 }
 
 /// Checks a timeline for errors before rendering (unknown gestures, missing positions, order).
@@ -295,10 +368,15 @@ pub fn validate(cfg: &OperatorConfig, cam: DVec3) -> Result<(), String> {
     let body = Body::new(cfg);
     for (i, k) in cfg.keys.iter().enumerate() {
         if i > 0 && k.t < cfg.keys[i - 1].t {
-            return Err(format!("keyframe {i} at t={} comes before the previous one", k.t));
+            return Err(format!(
+                "keyframe {i} at t={} comes before the previous one",
+                k.t
+            ));
         }
-        key_pose(&body, Side::Right, &cfg.keys, i, cam).map_err(|e| format!("keyframe {i}, right hand: {e}"))?;
-        key_pose(&body, Side::Left, &cfg.keys, i, cam).map_err(|e| format!("keyframe {i}, left hand: {e}"))?;
+        key_pose(&body, Side::Right, &cfg.keys, i, cam)
+            .map_err(|e| format!("keyframe {i}, right hand: {e}"))?;
+        key_pose(&body, Side::Left, &cfg.keys, i, cam)
+            .map_err(|e| format!("keyframe {i}, left hand: {e}"))?;
     }
     Ok(())
 }
@@ -321,7 +399,11 @@ pub fn pose(cfg: &OperatorConfig, t: f64, cam: DVec3) -> OperatorPose {
     let keys = &cfg.keys;
     let i = keys.iter().rposition(|k| k.t <= t).unwrap_or(0);
     let j = (i + 1).min(keys.len() - 1);
-    let w = if j > i && keys[j].t > keys[i].t { ((t - keys[i].t) / (keys[j].t - keys[i].t)).clamp(0.0, 1.0) } else { 0.0 };
+    let w = if j > i && keys[j].t > keys[i].t {
+        ((t - keys[i].t) / (keys[j].t - keys[i].t)).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
     let w = if t < keys[0].t { 0.0 } else { w };
     let body0 = Body::new(cfg);
     let pa = body0.moved(keys[i].body).base;
@@ -333,18 +415,38 @@ pub fn pose(cfg: &OperatorConfig, t: f64, cam: DVec3) -> OperatorPose {
     let b = &body;
     let k = b.k;
     for x in [-0.06, 0.06] {
-        shapes.push(Shape::Capsule { a: b.at(x, 0.0, 1.02), b: b.at(x, 0.0, 1.36), r: 0.12 * k });
+        shapes.push(Shape::Capsule {
+            a: b.at(x, 0.0, 1.02),
+            b: b.at(x, 0.0, 1.36),
+            r: 0.12 * k,
+        });
     }
-    shapes.push(Shape::Capsule { a: b.shoulder(Side::Left), b: b.shoulder(Side::Right), r: 0.06 * k });
-    shapes.push(Shape::Capsule { a: b.at(0.0, 0.0, 1.45), b: b.at(0.0, 0.0, 1.55), r: 0.05 * k });
+    shapes.push(Shape::Capsule {
+        a: b.shoulder(Side::Left),
+        b: b.shoulder(Side::Right),
+        r: 0.06 * k,
+    });
+    shapes.push(Shape::Capsule {
+        a: b.at(0.0, 0.0, 1.45),
+        b: b.at(0.0, 0.0, 1.55),
+        r: 0.05 * k,
+    });
     shapes.push(Shape::Ellipsoid {
         c: b.at(0.0, 0.0, 1.66),
         r: DMat3::from_cols(b.right, b.fwd, b.up),
         s: DVec3::new(0.08, 0.095, 0.115) * k,
     });
     for x in [-0.09, 0.09] {
-        shapes.push(Shape::Capsule { a: b.at(x, 0.0, 0.95), b: b.at(x, 0.0, 0.52), r: 0.075 * k });
-        shapes.push(Shape::Capsule { a: b.at(x, 0.0, 0.52), b: b.at(x, 0.0, 0.09), r: 0.055 * k });
+        shapes.push(Shape::Capsule {
+            a: b.at(x, 0.0, 0.95),
+            b: b.at(x, 0.0, 0.52),
+            r: 0.075 * k,
+        });
+        shapes.push(Shape::Capsule {
+            a: b.at(x, 0.0, 0.52),
+            b: b.at(x, 0.0, 0.09),
+            r: 0.055 * k,
+        });
     }
     let mut joints: Vec<(&'static str, DVec3)> = vec![
         ("SpineBase", b.at(0.0, 0.0, 0.98)),
@@ -365,7 +467,12 @@ pub fn pose(cfg: &OperatorConfig, t: f64, cam: DVec3) -> OperatorPose {
     let mut ranges = [(0, 0); 2];
     let mut shortfall: f64 = 0.0;
     for (hi, side) in [Side::Right, Side::Left].into_iter().enumerate() {
-        let lowered = |g: Gesture| KeyPose { palm: b.shoulder(side) - b.up * 0.58 * k + b.fwd * 0.06, f: -b.up, roll: 0.0, gesture: g };
+        let lowered = |g: Gesture| KeyPose {
+            palm: b.shoulder(side) - b.up * 0.58 * k + b.fwd * 0.06,
+            f: -b.up,
+            roll: 0.0,
+            gesture: g,
+        };
         let ka = key_pose(&body0, side, keys, i, cam).unwrap_or_else(|_| lowered(Gesture::Open));
         let kb = key_pose(&body0, side, keys, j, cam).unwrap_or_else(|_| lowered(Gesture::Open));
         let mut palm = ka.palm.lerp(kb.palm, w);
@@ -379,16 +486,35 @@ pub fn pose(cfg: &OperatorConfig, t: f64, cam: DVec3) -> OperatorPose {
         let (elbow, wrist2, short) = two_bone(sh, wrist, 0.30 * k, 0.27 * k, pole);
         shortfall = shortfall.max(short);
         palm += wrist2 - wrist;
-        let hp = HandPose { side, palm, f, n, s, gesture: ka.gesture };
+        let hp = HandPose {
+            side,
+            palm,
+            f,
+            n,
+            s,
+            gesture: ka.gesture,
+        };
         let hm = build_hand(&hp);
-        shapes.push(Shape::Capsule { a: sh, b: elbow, r: 0.045 * k });
-        shapes.push(Shape::Capsule { a: elbow, b: hm.wrist, r: 0.035 * k });
+        shapes.push(Shape::Capsule {
+            a: sh,
+            b: elbow,
+            r: 0.045 * k,
+        });
+        shapes.push(Shape::Capsule {
+            a: elbow,
+            b: hm.wrist,
+            r: 0.035 * k,
+        });
         let start = shapes.len();
         shapes.extend(hm.shapes.iter().cloned());
         ranges[hi] = (start, shapes.len());
         let sfx = side.suffix();
         let name = |base: &str| -> &'static str {
-            crate::frame::JOINT_NAMES.iter().copied().find(|n| *n == format!("{base}{sfx}")).unwrap_or("SpineMid")
+            crate::frame::JOINT_NAMES
+                .iter()
+                .copied()
+                .find(|n| *n == format!("{base}{sfx}"))
+                .unwrap_or("SpineMid")
         };
         joints.push((name("Shoulder"), sh));
         joints.push((name("Elbow"), elbow));

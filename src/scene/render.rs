@@ -73,7 +73,14 @@ fn yaw(deg: f64) -> DMat3 {
 
 fn box_faces(c: DVec3, r: DMat3, h: DVec3) -> Vec<(&'static str, Face)> {
     let mut out = Vec::new();
-    let names = [("right", 0, 1.0), ("left", 0, -1.0), ("back", 1, 1.0), ("front", 1, -1.0), ("top", 2, 1.0), ("bottom", 2, -1.0)];
+    let names = [
+        ("right", 0, 1.0),
+        ("left", 0, -1.0),
+        ("back", 1, 1.0),
+        ("front", 1, -1.0),
+        ("top", 2, 1.0),
+        ("bottom", 2, -1.0),
+    ];
     for (name, ax, sign) in names {
         let n = r.col(ax) * sign;
         let (a1, a2) = ((ax + 1) % 3, (ax + 2) % 3);
@@ -81,7 +88,11 @@ fn box_faces(c: DVec3, r: DMat3, h: DVec3) -> Vec<(&'static str, Face)> {
         let u = r.col(a1) * h[a1];
         let v = r.col(a2) * h[a2];
         let mut corners = [fc - u - v, fc + u - v, fc + u + v, fc - u + v];
-        if (corners[1] - corners[0]).cross(corners[2] - corners[1]).dot(n) < 0.0 {
+        if (corners[1] - corners[0])
+            .cross(corners[2] - corners[1])
+            .dot(n)
+            < 0.0
+        {
             corners.swap(1, 3);
         }
         out.push((name, Face { corners, normal: n }));
@@ -92,32 +103,52 @@ fn box_faces(c: DVec3, r: DMat3, h: DVec3) -> Vec<(&'static str, Face)> {
 impl Scene {
     /// Loads a scene file.
     pub fn load(path: &Path) -> Result<Scene, SceneError> {
-        let text = std::fs::read_to_string(path).map_err(|e| SceneError::Read { path: path.into(), source: e })?;
+        let text = std::fs::read_to_string(path).map_err(|e| SceneError::Read {
+            path: path.into(),
+            source: e,
+        })?;
         Scene::from_toml(&text, path)
     }
 
     /// Loads a built-in scene by name (see [`super::BUILTIN`]).
     pub fn builtin(name: &str) -> Result<Scene, SceneError> {
-        let (_, text) = super::BUILTIN.iter().find(|(n, _)| *n == name).ok_or_else(|| SceneError::Invalid {
-            path: name.into(),
-            msg: "no built-in scene of that name".into(),
-        })?;
+        let (_, text) = super::BUILTIN
+            .iter()
+            .find(|(n, _)| *n == name)
+            .ok_or_else(|| SceneError::Invalid {
+                path: name.into(),
+                msg: "no built-in scene of that name".into(),
+            })?;
         Scene::from_toml(text, Path::new(&format!("scenes/{name}.toml")))
     }
 
     /// Parses and checks a scene from TOML text; `path` names it in errors.
     pub fn from_toml(text: &str, path: &Path) -> Result<Scene, SceneError> {
-        let cfg: SceneConfig =
-            toml::from_str(text).map_err(|e| SceneError::Parse { path: path.into(), msg: e.to_string() })?;
-        let invalid = |msg: String| SceneError::Invalid { path: path.into(), msg };
+        let cfg: SceneConfig = toml::from_str(text).map_err(|e| SceneError::Parse {
+            path: path.into(),
+            msg: e.to_string(),
+        })?;
+        let invalid = |msg: String| SceneError::Invalid {
+            path: path.into(),
+            msg,
+        };
         let intrinsics = cfg.camera.intrinsics.unwrap_or(Intrinsics::KINECT_V2);
-        intrinsics.validate().map_err(|m| invalid(format!("camera intrinsics: {m}")))?;
-        if !(cfg.fps > 0.0 && cfg.fps.is_finite()) || !(cfg.duration_s > 0.0 && cfg.duration_s.is_finite()) {
+        intrinsics
+            .validate()
+            .map_err(|m| invalid(format!("camera intrinsics: {m}")))?;
+        if !(cfg.fps > 0.0 && cfg.fps.is_finite())
+            || !(cfg.duration_s > 0.0 && cfg.duration_s.is_finite())
+        {
             return Err(invalid("fps and duration_s must be positive".into()));
         }
         let cam = DVec3::from(cfg.camera.position);
-        let zc = (DVec3::from(cfg.camera.look_at) - cam).try_normalize().ok_or_else(|| invalid("camera look_at equals its position".into()))?;
-        let xc = zc.cross(DVec3::Z).try_normalize().ok_or_else(|| invalid("camera looks straight up or down".into()))?;
+        let zc = (DVec3::from(cfg.camera.look_at) - cam)
+            .try_normalize()
+            .ok_or_else(|| invalid("camera look_at equals its position".into()))?;
+        let xc = zc
+            .cross(DVec3::Z)
+            .try_normalize()
+            .ok_or_else(|| invalid("camera looks straight up or down".into()))?;
         let yc = zc.cross(xc);
         let rot = DMat3::from_cols(xc, yc, zc).transpose();
         let mut materials = Vec::new();
@@ -142,12 +173,24 @@ impl Scene {
                     mat_index.insert("matte".into(), materials.len() - 1);
                     materials.len() - 1
                 }
-                None => return Err(invalid(format!("object '{}' uses undefined material '{}'", obj.name(), obj.material()))),
+                None => {
+                    return Err(invalid(format!(
+                        "object '{}' uses undefined material '{}'",
+                        obj.name(),
+                        obj.material()
+                    )))
+                }
             };
             let kind = HitKind::Object(oi as u16);
             let mut boxes: Vec<(DVec3, DMat3, DVec3)> = Vec::new();
             match obj {
-                ObjectConfig::Box { size, position, yaw_deg, name, .. } => {
+                ObjectConfig::Box {
+                    size,
+                    position,
+                    yaw_deg,
+                    name,
+                    ..
+                } => {
                     let r = yaw(*yaw_deg);
                     let h = DVec3::from(*size) * 0.5;
                     if h.min_element() <= 0.0 {
@@ -165,12 +208,23 @@ impl Scene {
                         }
                     }
                 }
-                ObjectConfig::Angle { name, length, flange, web, thickness, position, yaw_deg, .. } => {
+                ObjectConfig::Angle {
+                    name,
+                    length,
+                    flange,
+                    web,
+                    thickness,
+                    position,
+                    yaw_deg,
+                    ..
+                } => {
                     let r = yaw(*yaw_deg);
                     let p0 = DVec3::from(*position);
                     let (l, fw, wh, t) = (*length, *flange, *web, *thickness);
                     if l <= 0.0 || fw <= t || wh <= t || t <= 0.0 {
-                        return Err(invalid(format!("angle '{name}' needs length > 0 and flange, web > thickness > 0")));
+                        return Err(invalid(format!(
+                            "angle '{name}' needs length > 0 and flange, web > thickness > 0"
+                        )));
                     }
                     // Local frame: x along the length, y from the open front (−) to the web (+), z up.
                     let flange_c = p0 + r * DVec3::new(0.0, 0.0, t * 0.5);
@@ -189,15 +243,31 @@ impl Scene {
                         if (c[1] - c[0]).cross(c[2] - c[1]).dot(n) < 0.0 {
                             c.swap(1, 3);
                         }
-                        Face { corners: c, normal: n }
+                        Face {
+                            corners: c,
+                            normal: n,
+                        }
                     };
-                    faces.insert(format!("{name}.flange_top"), ccw([front - x, front + x, crease_a + x, crease_a - x], DVec3::Z));
+                    faces.insert(
+                        format!("{name}.flange_top"),
+                        ccw([front - x, front + x, crease_a + x, crease_a - x], DVec3::Z),
+                    );
                     let nweb = -r.col(1);
-                    faces.insert(format!("{name}.web_front"), ccw([crease_a - x, crease_a + x, top + x, top - x], nweb));
+                    faces.insert(
+                        format!("{name}.web_front"),
+                        ccw([crease_a - x, crease_a + x, top + x, top - x], nweb),
+                    );
                     creases_w.push((crease_a - x, crease_a + x));
                 }
                 ObjectConfig::Table { height, .. } => {
-                    statics.push(Prim { shape: Shape::Plane { n: rot * DVec3::Z, d: 0.0 }, material: mat, kind });
+                    statics.push(Prim {
+                        shape: Shape::Plane {
+                            n: rot * DVec3::Z,
+                            d: 0.0,
+                        },
+                        material: mat,
+                        kind,
+                    });
                     let n = rot * DVec3::Z;
                     let p = to_cam(DVec3::new(0.0, 0.0, *height));
                     statics.last_mut().expect("pushed").shape = Shape::Plane { n, d: -n.dot(p) };
@@ -205,11 +275,23 @@ impl Scene {
                 ObjectConfig::Wall { y, .. } => {
                     let n = rot * DVec3::NEG_Y;
                     let p = to_cam(DVec3::new(0.0, *y, 0.0));
-                    statics.push(Prim { shape: Shape::Plane { n, d: -n.dot(p) }, material: mat, kind });
+                    statics.push(Prim {
+                        shape: Shape::Plane { n, d: -n.dot(p) },
+                        material: mat,
+                        kind,
+                    });
                 }
             }
             for (c, r, h) in boxes {
-                statics.push(Prim { shape: Shape::Box { c: to_cam(c), r: rot * r, h }, material: mat, kind });
+                statics.push(Prim {
+                    shape: Shape::Box {
+                        c: to_cam(c),
+                        r: rot * r,
+                        h,
+                    },
+                    material: mat,
+                    kind,
+                });
             }
         }
         if let Some(op) = &cfg.operator {
@@ -228,7 +310,10 @@ impl Scene {
                 }
             }
         }
-        let creases = creases_w.iter().map(|&(a, b)| (to_cam(a), to_cam(b))).collect();
+        let creases = creases_w
+            .iter()
+            .map(|&(a, b)| (to_cam(a), to_cam(b)))
+            .collect();
         let n = intrinsics.len();
         let seed = cfg.seed;
         Ok(Scene {
@@ -272,7 +357,11 @@ impl Scene {
         let f = self.faces.get(name)?;
         let n = self.rot * f.normal;
         let p = self.to_camera(f.corners[0]);
-        Some(TruthPlane { normal: n.to_array(), d: -n.dot(p), name: name.into() })
+        Some(TruthPlane {
+            normal: n.to_array(),
+            d: -n.dot(p),
+            name: name.into(),
+        })
     }
 
     /// The names of every face (for error messages and tools).
@@ -322,16 +411,38 @@ impl Scene {
             return None;
         }
         let (s, e) = (self.to_camera(p0 + dir * t0), self.to_camera(p0 + dir * t1));
-        let us = self.intrinsics.project(s.to_array()).map(|p| p[0]).unwrap_or(0.0);
-        let ue = self.intrinsics.project(e.to_array()).map(|p| p[0]).unwrap_or(0.0);
-        Some(if us <= ue { (s.to_array(), e.to_array()) } else { (e.to_array(), s.to_array()) })
+        let us = self
+            .intrinsics
+            .project(s.to_array())
+            .map(|p| p[0])
+            .unwrap_or(0.0);
+        let ue = self
+            .intrinsics
+            .project(e.to_array())
+            .map(|p| p[0])
+            .unwrap_or(0.0);
+        Some(if us <= ue {
+            (s.to_array(), e.to_array())
+        } else {
+            (e.to_array(), s.to_array())
+        })
     }
 
     /// Truth without frames: the taught planes and the true edge end points.
     pub fn truth_header(&self) -> Truth {
-        let planes = self.cfg.teach_faces.iter().filter_map(|f| self.face_plane(f)).collect();
+        let planes = self
+            .cfg
+            .teach_faces
+            .iter()
+            .filter_map(|f| self.face_plane(f))
+            .collect();
         let (start, end) = self.true_edge().unwrap_or(([0.0; 3], [0.0; 3]));
-        Truth { planes, start, end, frames: Vec::new() }
+        Truth {
+            planes,
+            start,
+            end,
+            frames: Vec::new(),
+        }
     }
 
     /// Renders frame `i` (0-based). Deterministic in (scene, seed, i).
@@ -340,7 +451,11 @@ impl Scene {
         let (w, h) = (k.width as usize, k.height as usize);
         let t = i as f64 / self.cfg.fps;
         let noise_on = !self.cfg.noise.disabled;
-        let op = self.cfg.operator.as_ref().map(|o| operator::pose(o, t, self.cam));
+        let op = self
+            .cfg
+            .operator
+            .as_ref()
+            .map(|o| operator::pose(o, t, self.cam));
         let mut prims: Vec<&Prim> = self.statics.iter().collect();
         let mut dynamic: Vec<Prim> = Vec::new();
         if let Some(op) = &op {
@@ -353,16 +468,32 @@ impl Scene {
                 } else {
                     HitKind::Body
                 };
-                dynamic.push(Prim { shape: self.shape_to_cam(s), material: skin, kind });
+                dynamic.push(Prim {
+                    shape: self.shape_to_cam(s),
+                    material: skin,
+                    kind,
+                });
             }
         }
         prims.extend(dynamic.iter());
         // Front to back, unbounded planes last, so the z-buffer test skips most hidden shapes.
-        let near = |p: &Prim| p.shape.bounds().map(|(c, r)| c.z - r).unwrap_or(f64::INFINITY);
+        let near = |p: &Prim| {
+            p.shape
+                .bounds()
+                .map(|(c, r)| c.z - r)
+                .unwrap_or(f64::INFINITY)
+        };
         prims.sort_by(|a, b| near(a).total_cmp(&near(b)));
-        let lat = if noise_on { self.cfg.noise.lateral_px } else { 0.0 };
+        let lat = if noise_on {
+            self.cfg.noise.lateral_px
+        } else {
+            0.0
+        };
         let margin = 3.0 + 4.0 * lat;
-        let rects: Vec<Option<(usize, usize, usize, usize)>> = prims.iter().map(|p| screen_rect(&p.shape, &k, margin)).collect();
+        let rects: Vec<Option<(usize, usize, usize, usize)>> = prims
+            .iter()
+            .map(|p| screen_rect(&p.shape, &k, margin))
+            .collect();
         let skin = Material::matte();
         let ctx = PixelCtx {
             k,
@@ -380,14 +511,21 @@ impl Scene {
         let mut depth_m = vec![0.0f64; w * h];
         let mut clean_m = vec![0.0f32; w * h];
         let mut kinds = vec![HitKind::Nothing; w * h];
-        let threads = std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1).clamp(1, 8);
+        let threads = std::thread::available_parallelism()
+            .map(|n| n.get())
+            .unwrap_or(1)
+            .clamp(1, 8);
         let band = h.div_ceil(threads);
         std::thread::scope(|sc| {
             let chunks = depth_m
                 .chunks_mut(band * w)
                 .zip(clean_m.chunks_mut(band * w))
                 .zip(kinds.chunks_mut(band * w))
-                .zip(self.zbuf.chunks_mut(band * w).zip(self.hit.chunks_mut(band * w)));
+                .zip(
+                    self.zbuf
+                        .chunks_mut(band * w)
+                        .zip(self.hit.chunks_mut(band * w)),
+                );
             for (bi, (((dm, cm), kd), (zb, hb))) in chunks.enumerate() {
                 let ctx = &ctx;
                 sc.spawn(move || ctx.band(bi * band, dm, cm, kd, zb, hb));
@@ -406,7 +544,10 @@ impl Scene {
                     }
                     let mut far: Option<usize> = None;
                     for nb in [idx - 1, idx + 1, idx - w, idx + w] {
-                        if clean_m[nb] > 0.0 && clean_m[nb] - z > nc.flying_jump_m as f32 && src[nb] > 0.0 {
+                        if clean_m[nb] > 0.0
+                            && clean_m[nb] - z > nc.flying_jump_m as f32
+                            && src[nb] > 0.0
+                        {
                             far = Some(nb);
                         }
                     }
@@ -423,13 +564,24 @@ impl Scene {
         let [zmin, zmax] = self.cfg.camera.range_m;
         let depth: Vec<u16> = depth_m
             .iter()
-            .map(|&z| if z >= zmin && z <= zmax { (z * 1000.0).round() as u16 } else { 0 })
+            .map(|&z| {
+                if z >= zmin && z <= zmax {
+                    (z * 1000.0).round() as u16
+                } else {
+                    0
+                }
+            })
             .collect();
         // Skeleton and truth.
         let mut bodies = Vec::new();
         let mut hands = Vec::new();
         if let Some(op) = &op {
-            let spine_mid_z = op.joints.iter().find(|(n, _)| *n == "SpineMid").map(|j| j.1.z).unwrap_or(0.0);
+            let spine_mid_z = op
+                .joints
+                .iter()
+                .find(|(n, _)| *n == "SpineMid")
+                .map(|j| j.1.z)
+                .unwrap_or(0.0);
             let table_h = self.cfg.objects.iter().find_map(|o| match o {
                 ObjectConfig::Table { height, .. } => Some(*height),
                 _ => None,
@@ -437,12 +589,24 @@ impl Scene {
             let mut joints = BTreeMap::new();
             for (ji, (name, pw)) in op.joints.iter().enumerate() {
                 let pc = self.to_camera(*pw);
-                let is_hand = name.starts_with("Hand") || name.starts_with("Thumb") || name.starts_with("Wrist");
-                let sigma = if noise_on { nc.hand_jitter_m * if is_hand { 1.0 } else { 0.4 } } else { 0.0 };
+                let is_hand = name.starts_with("Hand")
+                    || name.starts_with("Thumb")
+                    || name.starts_with("Wrist");
+                let sigma = if noise_on {
+                    nc.hand_jitter_m * if is_hand { 1.0 } else { 0.4 }
+                } else {
+                    0.0
+                };
                 let jit = smooth_jitter(self.seed, ji as u64, t, i as u64) * sigma;
                 let p = pc + jit;
                 let state = match k.project(p.to_array()) {
-                    Some([pu, pv]) if pu >= 0.0 && pv >= 0.0 && pu < w as f64 && pv < h as f64 && p.z > zmin => {
+                    Some([pu, pv])
+                        if pu >= 0.0
+                            && pv >= 0.0
+                            && pu < w as f64
+                            && pv < h as f64
+                            && p.z > zmin =>
+                    {
                         if table_h.is_some_and(|th| pw.z < th - 0.02) {
                             TrackingState::Inferred
                         } else {
@@ -451,7 +615,13 @@ impl Scene {
                     }
                     _ => TrackingState::NotTracked,
                 };
-                joints.insert(name.to_string(), Joint { p: round_mm(p), state });
+                joints.insert(
+                    name.to_string(),
+                    Joint {
+                        p: round_mm(p),
+                        state,
+                    },
+                );
             }
             bodies.push(Body { id: 0, joints });
             for (hp, hm) in &op.hands {
@@ -459,10 +629,12 @@ impl Scene {
                 let tip_c = cap - cap.normalize() * hm.tip_radius;
                 let tip_px = k.project(tip_c.to_array()).unwrap_or([-1.0, -1.0]);
                 let (pu, pv) = (tip_px[0].round(), tip_px[1].round());
-                let tip_visible = pu >= 0.0 && pv >= 0.0 && (pu as usize) < w && (pv as usize) < h && {
-                    let idx = pv as usize * w + pu as usize;
-                    matches!(self.hit[idx].1, HitKind::Hand(s) if s == hp.side) && (self.zbuf[idx] - tip_c.z).abs() < 0.03
-                };
+                let tip_visible =
+                    pu >= 0.0 && pv >= 0.0 && (pu as usize) < w && (pv as usize) < h && {
+                        let idx = pv as usize * w + pu as usize;
+                        matches!(self.hit[idx].1, HitKind::Hand(s) if s == hp.side)
+                            && (self.zbuf[idx] - tip_c.z).abs() < 0.03
+                    };
                 hands.push(TruthHand {
                     side: hp.side.name().into(),
                     tip_px,
@@ -484,7 +656,10 @@ impl Scene {
                 depth,
                 bodies,
             },
-            truth: TruthFrame { index: i as u32, hands },
+            truth: TruthFrame {
+                index: i as u32,
+                hands,
+            },
             clean_m,
             kinds,
         }
@@ -497,12 +672,27 @@ impl Scene {
             Shape::Plane { n, d } => {
                 let nc = r * n;
                 let pt = p(-n * d);
-                Shape::Plane { n: nc, d: -nc.dot(pt) }
+                Shape::Plane {
+                    n: nc,
+                    d: -nc.dot(pt),
+                }
             }
-            Shape::Box { c, r: m, h } => Shape::Box { c: p(c), r: r * m, h },
-            Shape::Capsule { a, b, r: rad } => Shape::Capsule { a: p(a), b: p(b), r: rad },
+            Shape::Box { c, r: m, h } => Shape::Box {
+                c: p(c),
+                r: r * m,
+                h,
+            },
+            Shape::Capsule { a, b, r: rad } => Shape::Capsule {
+                a: p(a),
+                b: p(b),
+                r: rad,
+            },
             Shape::Sphere { c, r: rad } => Shape::Sphere { c: p(c), r: rad },
-            Shape::Ellipsoid { c, r: m, s } => Shape::Ellipsoid { c: p(c), r: r * m, s },
+            Shape::Ellipsoid { c, r: m, s } => Shape::Ellipsoid {
+                c: p(c),
+                r: r * m,
+                s,
+            },
         }
     }
 }
@@ -524,7 +714,12 @@ fn screen_rect(shape: &Shape, k: &Intrinsics, margin: f64) -> Option<(usize, usi
     let rect = match *shape {
         // A capsule lies inside the hull of its two end spheres: a much tighter box for limbs.
         Shape::Capsule { a, b, r } => match (sphere(a, r), sphere(b, r)) {
-            (Some(p), Some(q)) => Some([p[0].min(q[0]), p[1].min(q[1]), p[2].max(q[2]), p[3].max(q[3])]),
+            (Some(p), Some(q)) => Some([
+                p[0].min(q[0]),
+                p[1].min(q[1]),
+                p[2].max(q[2]),
+                p[3].max(q[3]),
+            ]),
             _ => None,
         },
         _ => shape.bounds().and_then(|(c, r)| sphere(c, r)),
@@ -532,7 +727,12 @@ fn screen_rect(shape: &Shape, k: &Intrinsics, margin: f64) -> Option<(usize, usi
     match (rect, shape.bounds()) {
         (Some([a, b, c, d]), _) => {
             let cl = |x: f64, m: usize| (x.max(0.0) as usize).min(m);
-            Some((cl(a.floor(), w), cl(b.floor(), h), cl(c.ceil(), w), cl(d.ceil(), h)))
+            Some((
+                cl(a.floor(), w),
+                cl(b.floor(), h),
+                cl(c.ceil(), w),
+                cl(d.ceil(), h),
+            ))
         }
         (None, Some((c, r))) if c.z + r <= 0.05 => None,
         _ => Some((0, 0, w, h)),
@@ -556,7 +756,15 @@ struct PixelCtx<'a> {
 impl PixelCtx<'_> {
     /// Ray casts rows `v0..` (as many as the slices hold) and writes noisy depth (m), exact depth
     /// and hit kinds. `zb`/`hb` are scratch z-buffer and hit slices of the same rows.
-    fn band(&self, v0: usize, dm: &mut [f64], cm: &mut [f32], kd: &mut [HitKind], zb: &mut [f64], hb: &mut [(u32, HitKind)]) {
+    fn band(
+        &self,
+        v0: usize,
+        dm: &mut [f64],
+        cm: &mut [f32],
+        kd: &mut [HitKind],
+        zb: &mut [f64],
+        hb: &mut [(u32, HitKind)],
+    ) {
         let k = &self.k;
         let w = k.width as usize;
         let rows = dm.len() / w;
@@ -570,16 +778,27 @@ impl PixelCtx<'_> {
                     du = a * self.lat;
                     dv = b * self.lat;
                 }
-                rays[r * w + u] = DVec3::new((u as f64 + du - k.cx) / k.fx, ((v0 + r) as f64 + dv - k.cy) / k.fy, 1.0);
+                rays[r * w + u] = DVec3::new(
+                    (u as f64 + du - k.cx) / k.fx,
+                    ((v0 + r) as f64 + dv - k.cy) / k.fy,
+                    1.0,
+                );
             }
         }
         zb.iter_mut().for_each(|z| *z = f64::INFINITY);
-        hb.iter_mut().for_each(|x| *x = (u32::MAX, HitKind::Nothing));
+        hb.iter_mut()
+            .for_each(|x| *x = (u32::MAX, HitKind::Nothing));
         let mut normals = vec![DVec3::ZERO; rows * w];
         for (pi, prim) in self.prims.iter().enumerate() {
-            let Some((u0, pv0, u1, pv1)) = self.rects[pi] else { continue };
+            let Some((u0, pv0, u1, pv1)) = self.rects[pi] else {
+                continue;
+            };
             // Nearest depth the shape can have: pixels already nearer skip the test.
-            let near = prim.shape.bounds().map(|(c, r)| c.z - r).unwrap_or(f64::NEG_INFINITY);
+            let near = prim
+                .shape
+                .bounds()
+                .map(|(c, r)| c.z - r)
+                .unwrap_or(f64::NEG_INFINITY);
             let (r0, r1) = (pv0.max(v0) - v0, pv1.min(v0 + rows).saturating_sub(v0));
             for r in r0..r1.max(r0) {
                 for u in u0..u1 {
@@ -619,10 +838,18 @@ impl PixelCtx<'_> {
             if r.uniform() < noise::dropout_prob(mat, theta, cos) {
                 continue;
             }
-            let mut mm = z * 1000.0 + noise::axial_sigma_mm(z, theta) * self.axial_scale * mat.noise_scale * r.normal();
-            if matches!(kind, HitKind::Object(_)) && !self.creases.is_empty() && mat.multipath_mm > 0.0 {
+            let mut mm = z * 1000.0
+                + noise::axial_sigma_mm(z, theta) * self.axial_scale * mat.noise_scale * r.normal();
+            if matches!(kind, HitKind::Object(_))
+                && !self.creases.is_empty()
+                && mat.multipath_mm > 0.0
+            {
                 let p = d * z;
-                let dist = self.creases.iter().map(|&(a, b)| seg_dist(p, a, b)).fold(f64::INFINITY, f64::min);
+                let dist = self
+                    .creases
+                    .iter()
+                    .map(|&(a, b)| seg_dist(p, a, b))
+                    .fold(f64::INFINITY, f64::min);
                 mm += noise::multipath_mm(mat, dist);
             }
             if mat.outlier_prob > 0.0 && r.uniform() < mat.outlier_prob {
@@ -634,7 +861,11 @@ impl PixelCtx<'_> {
 }
 
 fn round_mm(p: DVec3) -> [f64; 3] {
-    [(p.x * 1e4).round() / 1e4, (p.y * 1e4).round() / 1e4, (p.z * 1e4).round() / 1e4]
+    [
+        (p.x * 1e4).round() / 1e4,
+        (p.y * 1e4).round() / 1e4,
+        (p.z * 1e4).round() / 1e4,
+    ]
 }
 
 fn seg_dist(p: DVec3, a: DVec3, b: DVec3) -> f64 {

@@ -28,7 +28,10 @@ impl Canvas {
         let (lo, hi) = if valid.is_empty() {
             (0.0, 1.0)
         } else {
-            (valid[valid.len() / 50] as f64, valid[valid.len() * 49 / 50] as f64)
+            (
+                valid[valid.len() / 50] as f64,
+                valid[valid.len() * 49 / 50] as f64,
+            )
         };
         let span = (hi - lo).max(1.0);
         let mut rgb = Vec::with_capacity(depth.len() * 3);
@@ -55,7 +58,11 @@ impl Canvas {
         let n = ((b[0] - a[0]).abs().max((b[1] - a[1]).abs()).ceil() as usize).clamp(1, 10_000);
         for s in 0..=n {
             let t = s as f64 / n as f64;
-            self.put((a[0] + t * (b[0] - a[0])).round() as i64, (a[1] + t * (b[1] - a[1])).round() as i64, c);
+            self.put(
+                (a[0] + t * (b[0] - a[0])).round() as i64,
+                (a[1] + t * (b[1] - a[1])).round() as i64,
+                c,
+            );
         }
     }
 
@@ -64,7 +71,11 @@ impl Canvas {
         let n = ((r * 8.0).ceil() as usize).clamp(8, 20_000);
         for s in 0..n {
             let a = s as f64 / n as f64 * std::f64::consts::TAU;
-            self.put((centre[0] + r * a.cos()).round() as i64, (centre[1] + r * a.sin()).round() as i64, c);
+            self.put(
+                (centre[0] + r * a.cos()).round() as i64,
+                (centre[1] + r * a.sin()).round() as i64,
+                c,
+            );
         }
     }
 
@@ -79,10 +90,17 @@ impl Canvas {
 
     /// Draws a skeleton: bones white (tracked) or grey (inferred), joints as dots.
     pub fn skeleton(&mut self, body: &Body, k: &Intrinsics) {
-        let px = |name: &str| body.tracked(name).and_then(|j| k.project(j.p).map(|p| (p, j.state)));
+        let px = |name: &str| {
+            body.tracked(name)
+                .and_then(|j| k.project(j.p).map(|p| (p, j.state)))
+        };
         for (a, b) in BONES {
             if let (Some((pa, sa)), Some((pb, sb))) = (px(a), px(b)) {
-                let c = if sa == TrackingState::Tracked && sb == TrackingState::Tracked { [255, 255, 255] } else { [128, 128, 128] };
+                let c = if sa == TrackingState::Tracked && sb == TrackingState::Tracked {
+                    [255, 255, 255]
+                } else {
+                    [128, 128, 128]
+                };
                 self.line(pa, pb, c);
             }
         }

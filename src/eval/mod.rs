@@ -1,0 +1,3 @@
+//! Evaluations and benchmarks that print the figures the issues ask for.
+
+pub mod bench;
