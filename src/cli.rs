@@ -19,6 +19,8 @@ pub enum CliError {
     Gpu(#[from] crate::gpu::GpuError),
     #[error(transparent)]
     Preprocess(#[from] crate::cpu::preprocess::PreprocessError),
+    #[error(transparent)]
+    Edge(#[from] crate::edge::EdgeError),
 }
 
 /// Opens a scene by path, or by built-in name (`cardboard_box`, …) when no such file exists.
@@ -266,6 +268,7 @@ pub fn bench(
     ];
     let bar = progress_spinner(progress, "benchmarking");
     let mut rows = bench::preprocess_rows(ctx.as_ref(), &sizes, iters)?;
+    rows.extend(bench::grow_rows(ctx.as_ref(), iters).map_err(CliError::Usage)?);
     rows.extend(bench::render_row(iters.min(20)));
     bar.finish_and_clear();
     out += &bench::table(&rows);
@@ -378,4 +381,231 @@ pub fn preprocess(
         100.0 * valid as f64 / k.len() as f64,
         out.display()
     ))
+}
+
+/// The edge JSON of DESIGN.md for one variant.
+pub fn edge_json(e: &crate::edge::EdgeResult, m: crate::edge::Method) -> serde_json::Value {
+    let s = e.segment(m);
+    serde_json::json!({
+        "planes": e.planes.iter().map(|p| serde_json::json!({"normal": p.plane.normal, "d": p.plane.d, "pixels": p.pixels, "rms_m": p.rms_m})).collect::<Vec<_>>(),
+        "angle_deg": e.angle_deg,
+        "edge_points": e.edge_points.len(),
+        "method": m,
+        "line": {"point": s.line.point, "direction": s.line.direction},
+        "start": s.start,
+        "end": s.end,
+        "variants": {
+            "paper": {"line": {"point": e.paper.line.point, "direction": e.paper.line.direction}, "start": e.paper.start, "end": e.paper.end},
+            "accurate": {"line": {"point": e.accurate.line.point, "direction": e.accurate.line.direction}, "start": e.accurate.start, "end": e.accurate.end},
+        },
+    })
+}
+
+/// Draws the paper's Fig. 5: the two regions tinted, edge points red, seeds and the segment.
+pub fn edge_overlay(
+    nf: &crate::plane::NormalFrame,
+    regions: &[crate::plane::Region; 2],
+    e: Option<&crate::edge::EdgeResult>,
+    m: crate::edge::Method,
+    seeds: [(i64, i64); 2],
+) -> Canvas {
+    let k = nf.k;
+    let mm: Vec<u16> = nf
+        .depth_mm
+        .iter()
+        .map(|v| v.round().clamp(0.0, 65535.0) as u16)
+        .collect();
+    let mut c = Canvas::from_depth(k.width, k.height, &mm);
+    // Grey background, regions in blue and green.
+    for i in 0..k.len() {
+        let px = &mut c.rgb[i * 3..i * 3 + 3];
+        let g = ((px[0] as u32 + px[1] as u32 + px[2] as u32) / 6) as u8;
+        let tint = if regions[0].mask[i] {
+            [g / 2, g / 2, 200]
+        } else if regions[1].mask[i] {
+            [g / 2, 190, g / 2]
+        } else {
+            [g, g, g]
+        };
+        px.copy_from_slice(&tint);
+    }
+    if let Some(e) = e {
+        for &i in &e.edge_pixels {
+            c.put(
+                (i % k.width as usize) as i64,
+                (i / k.width as usize) as i64,
+                [255, 0, 0],
+            );
+        }
+        let s = e.segment(m);
+        if let (Some(a), Some(b)) = (k.project(s.start), k.project(s.end)) {
+            c.line(a, b, [255, 255, 0]);
+            c.circle(a, 5.0, [255, 255, 0]);
+            c.circle(b, 5.0, [255, 255, 0]);
+        }
+    }
+    for (u, v) in seeds {
+        c.dot([u as f64, v as f64], 2, [255, 0, 255]);
+    }
+    c
+}
+
+/// `pointpath edge`: normal frame of the input, two planes, their edge; returns the JSON text.
+#[allow(clippy::too_many_arguments)]
+pub fn edge(
+    path: &Path,
+    opts: InputOptions,
+    seeds: [(i64, i64); 2],
+    method: crate::edge::Method,
+    grower: crate::plane::Grower,
+    backend: crate::gpu::Backend,
+    overlay: Option<&Path>,
+) -> Result<String, CliError> {
+    let input = Input::open(path, opts)?;
+    let k = input.require_intrinsics()?;
+    let cfg = crate::params::PreprocessConfig::default();
+    let n = input.len().min(cfg.frames as usize);
+    let frames: Vec<Vec<u16>> = (0..n)
+        .map(|i| input.load(i).map(|f| f.depth))
+        .collect::<Result<_, _>>()?;
+    if frames.iter().all(|f| f.iter().all(|&d| d == 0)) {
+        return Err(CliError::Usage(format!(
+            "{}: every depth sample is 0 (no data)",
+            path.display()
+        )));
+    }
+    let refs: Vec<&[u16]> = frames.iter().map(|f| f.as_slice()).collect();
+    let ctx = crate::gpu::select(backend)?;
+    let nf = crate::plane::normal_frame(k, &refs, cfg, ctx.as_ref())?;
+    let mut g = match (&ctx, grower) {
+        (Some(c), crate::plane::Grower::Parallel) => {
+            let mut g = crate::gpu::grow::GpuGrower::new(c.clone(), k.width, k.height)?;
+            g.upload(&nf)?;
+            Some(g)
+        }
+        _ => None,
+    };
+    let ep = crate::edge::EdgeParams::default();
+    let regions = crate::edge::grow_regions(
+        &nf,
+        seeds,
+        grower,
+        &crate::plane::GrowParams::default(),
+        &ep,
+        g.as_mut(),
+    )?;
+    let e = match crate::edge::find_edge(&nf, &regions[0], &regions[1], &ep) {
+        Ok(e) => e,
+        Err(err) => {
+            // Show the user what was grown, so the seeds can be corrected.
+            if let Some(p) = overlay {
+                let c = edge_overlay(&nf, &regions, None, method, seeds);
+                io::png::write_rgb(p, k.width, k.height, &c.rgb)?;
+                eprintln!(
+                    "pointpath: the regions that were grown are drawn in {}",
+                    p.display()
+                );
+            }
+            return Err(err.into());
+        }
+    };
+    if let Some(p) = overlay {
+        let c = edge_overlay(&nf, &regions, Some(&e), method, seeds);
+        io::png::write_rgb(p, k.width, k.height, &c.rgb)?;
+    }
+    serde_json::to_string_pretty(&edge_json(&e, method)).map_err(|e| CliError::Usage(e.to_string()))
+}
+
+/// A strip plot of corner errors per scene and variant (mm on the x axis), as RGB.
+pub fn error_plot(rows: &[crate::eval::corners::Stats]) -> Canvas {
+    let (w, row_h) = (720u32, 40u32);
+    let h = row_h * rows.len() as u32 + 40;
+    let mut c = Canvas {
+        width: w,
+        height: h,
+        rgb: vec![255; (w * h * 3) as usize],
+    };
+    let max_mm = rows
+        .iter()
+        .flat_map(|r| r.errors_mm.iter().copied())
+        .fold(10.0f64, f64::max)
+        .min(40.0);
+    let x = |mm: f64| 160.0 + (mm / max_mm).min(1.0) * (w as f64 - 180.0);
+    for t in 0..=(max_mm as i64) {
+        let gx = x(t as f64);
+        let col = if t % 5 == 0 {
+            [170, 170, 170]
+        } else {
+            [225, 225, 225]
+        };
+        c.line([gx, 10.0], [gx, h as f64 - 25.0], col);
+    }
+    for (r, s) in rows.iter().enumerate() {
+        let y = 20.0 + r as f64 * row_h as f64;
+        let col = if s.method == crate::edge::Method::Accurate {
+            [0, 110, 220]
+        } else {
+            [220, 80, 0]
+        };
+        for (j, e) in s.errors_mm.iter().enumerate() {
+            let jitter = ((j * 7919) % 13) as f64 - 6.0;
+            c.dot([x(*e), y + jitter], 1, col);
+        }
+        c.line(
+            [x(s.mean_mm), y - 12.0],
+            [x(s.mean_mm), y + 12.0],
+            [0, 0, 0],
+        );
+        c.line(
+            [x(s.repeatability_mm), y - 8.0],
+            [x(s.repeatability_mm), y + 8.0],
+            [120, 0, 120],
+        );
+        if let Some(p) = crate::eval::corners::PAPER.iter().find(|p| p.0 == s.scene) {
+            c.line([x(p.1), y - 12.0], [x(p.1), y + 12.0], [0, 160, 0]);
+        }
+        // Row label as a colour key: scene index bars on the left.
+        for k in 0..=(r / 2) {
+            c.dot([12.0 + k as f64 * 10.0, y], 3, [60, 60, 60]);
+        }
+        c.dot([120.0, y], 4, col);
+    }
+    c
+}
+
+/// `pointpath eval corners`: Table 1, printed; JSON and a plot when asked.
+pub fn eval_corners(
+    attempts: usize,
+    grower: crate::plane::Grower,
+    backend: crate::gpu::Backend,
+    json: Option<&Path>,
+    plot: Option<&Path>,
+    show: bool,
+) -> Result<String, CliError> {
+    use crate::eval::corners;
+    let ctx = crate::gpu::select(backend)?;
+    let scenes = ["cardboard_box", "aluminium_treated", "aluminium_angle"];
+    let bar = progress((attempts * scenes.len()) as u64, show, "attempts");
+    let t0 = std::time::Instant::now();
+    let rows = corners::run(&scenes, attempts.max(1), grower, ctx.as_ref(), &bar)
+        .map_err(CliError::Usage)?;
+    bar.finish_and_clear();
+    let mut out = format!(
+        "Corner-point error (the paper's Table 1), {attempts} attempts per scene, {:?} grower on {}, {:.1} s\n\n",
+        grower,
+        ctx.as_ref().map(|c| c.info.name.clone()).unwrap_or_else(|| "cpu".into()),
+        t0.elapsed().as_secs_f64()
+    );
+    out += &corners::table(&rows);
+    if let Some(p) = json {
+        let text =
+            serde_json::to_string_pretty(&rows).map_err(|e| CliError::Usage(e.to_string()))?;
+        io::write_atomic(p, text.as_bytes())?;
+    }
+    if let Some(p) = plot {
+        let c = error_plot(&rows);
+        io::png::write_rgb(p, c.width, c.height, &c.rgb)?;
+        out += &format!("\nplot: {} (dots: corner errors, rows top to bottom in table order; orange paper variant, blue accurate; black: mean, purple: mean+3σ, green: the paper's mean)\n", p.display());
+    }
+    Ok(out)
 }

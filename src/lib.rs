@@ -2,11 +2,13 @@
 
 pub mod cli;
 pub mod cpu;
+pub mod edge;
 pub mod eval;
 pub mod frame;
 pub mod gpu;
 pub mod io;
 pub mod params;
+pub mod plane;
 pub mod rng;
 pub mod scene;
 pub mod viz;

@@ -2,8 +2,10 @@
 
 use clap::{Parser, Subcommand};
 use pointpath::cli::{self, CliError, RenderOptions};
+use pointpath::edge::Method;
 use pointpath::gpu::Backend;
 use pointpath::io::InputOptions;
+use pointpath::plane::Grower;
 use std::io::IsTerminal;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -70,12 +72,71 @@ enum Cmd {
         #[command(flatten)]
         args: InputArgs,
     },
+    /// Grow the two planes at the seeds, find their edge, print (or write) it as JSON.
+    Edge {
+        input: PathBuf,
+        /// Seed pixel U,V on each face (give it twice).
+        #[arg(long = "seed", value_parser = parse_seed, num_args = 1)]
+        seeds: Vec<(i64, i64)>,
+        #[command(flatten)]
+        args: InputArgs,
+        #[arg(long, value_enum, default_value = "accurate")]
+        method: Method,
+        #[arg(long, value_enum, default_value = "parallel")]
+        grower: Grower,
+        #[arg(long, value_enum, default_value = "auto")]
+        backend: Backend,
+        /// Write the edge JSON here (default: print it).
+        #[arg(long)]
+        json: Option<PathBuf>,
+        /// Write a picture like the paper's Fig. 5: regions, edge points, seeds, the segment.
+        #[arg(long)]
+        overlay: Option<PathBuf>,
+    },
+    /// Evaluations against rendered truth.
+    Eval {
+        #[command(subcommand)]
+        what: EvalCmd,
+    },
     /// Summarise an input: a session directory, a folder of depth PNGs, a PNG or a PCD.
     Info {
         input: PathBuf,
         #[command(flatten)]
         args: InputArgs,
     },
+}
+
+#[derive(Subcommand)]
+enum EvalCmd {
+    /// The paper's Table 1: corner-point errors over repeated attempts on the material scenes.
+    Corners {
+        #[arg(long, default_value_t = 20)]
+        attempts: usize,
+        #[arg(long, value_enum, default_value = "parallel")]
+        grower: Grower,
+        #[arg(long, value_enum, default_value = "auto")]
+        backend: Backend,
+        #[arg(long)]
+        json: Option<PathBuf>,
+        /// A PNG plot of the error distributions.
+        #[arg(long)]
+        plot: Option<PathBuf>,
+    },
+}
+
+fn parse_seed(s: &str) -> Result<(i64, i64), String> {
+    let v: Vec<i64> = s
+        .split(',')
+        .map(|x| {
+            x.trim()
+                .parse::<i64>()
+                .map_err(|_| format!("'{x}' is not a whole number"))
+        })
+        .collect::<Result<_, _>>()?;
+    if v.len() != 2 {
+        return Err("expected U,V".into());
+    }
+    Ok((v[0], v[1]))
 }
 
 fn parse_intrinsics(s: &str) -> Result<[f64; 4], String> {
@@ -148,6 +209,65 @@ fn run() -> Result<(), CliError> {
                 depth_unit_mm: args.depth_unit,
             };
             print!("{}", cli::preprocess(&input, opts, &out, backend, start)?);
+        }
+        Cmd::Edge {
+            input,
+            seeds,
+            args,
+            method,
+            grower,
+            backend,
+            json,
+            overlay,
+        } => {
+            if seeds.len() != 2 {
+                return Err(CliError::Usage(format!(
+                    "give exactly two --seed U,V (got {})",
+                    seeds.len()
+                )));
+            }
+            let opts = InputOptions {
+                intrinsics: args.intrinsics,
+                depth_unit_mm: args.depth_unit,
+            };
+            let text = cli::edge(
+                &input,
+                opts,
+                [seeds[0], seeds[1]],
+                method,
+                grower,
+                backend,
+                overlay.as_deref(),
+            )?;
+            match json {
+                Some(p) => {
+                    pointpath::io::write_atomic(&p, text.as_bytes())?;
+                    println!("wrote {}", p.display());
+                }
+                None => println!("{text}"),
+            }
+        }
+        Cmd::Eval {
+            what:
+                EvalCmd::Corners {
+                    attempts,
+                    grower,
+                    backend,
+                    json,
+                    plot,
+                },
+        } => {
+            print!(
+                "{}",
+                cli::eval_corners(
+                    attempts,
+                    grower,
+                    backend,
+                    json.as_deref(),
+                    plot.as_deref(),
+                    tty
+                )?
+            );
         }
         Cmd::Info { input, args } => {
             print!(

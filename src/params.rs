@@ -170,3 +170,46 @@ impl PreprocessConfig {
         (avg, bil, nrm)
     }
 }
+
+/// `shaders/grow_*.wgsl` `GrowParams`.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct GrowUniform {
+    /// Image width in pixels.
+    pub width: u32,
+    /// Image height in pixels.
+    pub height: u32,
+    /// Seed pixel index (v·width + u).
+    pub seed: u32,
+    /// Most refit iterations (≤ 16).
+    pub max_iters: u32,
+    /// cos of the largest normal angle to the plane's normal.
+    pub cos_max: f32,
+    /// Largest distance from the plane, metres.
+    pub max_dist: f32,
+    /// Padding to 16 bytes.
+    pub _pad0: f32,
+    /// Padding.
+    pub _pad1: f32,
+}
+
+/// `shaders/grow_*.wgsl` `GrowState` (storage buffer, updated by grow_finalize.wgsl).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct GrowState {
+    /// Current plane: unit normal (xyz) and d (w), `n·p + d = 0`.
+    pub plane: [f32; 4],
+    /// Pixels in the region of the last iteration.
+    pub count: u32,
+    /// 1 once converged (or empty, or out of iterations): later passes do nothing.
+    pub done: u32,
+    /// Iterations run.
+    pub iter: u32,
+    /// Padding.
+    pub _pad: u32,
+    /// Region size after each iteration.
+    pub counts: [u32; 16],
+}
+
+/// Label of a pixel that is not a candidate.
+pub const NO_LABEL: u32 = u32::MAX;

@@ -2,6 +2,7 @@
 
 pub mod average;
 pub mod bilateral;
+pub mod grow;
 pub mod normals;
 pub mod preprocess;
 

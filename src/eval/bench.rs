@@ -201,6 +201,95 @@ pub fn preprocess_rows(
     Ok(rows)
 }
 
+/// Plane growing per plane at 512×424 on a rendered normal frame: the GPU parallel grower
+/// (including the labels readback), its CPU reference, and the paper's sequential grower.
+pub fn grow_rows(gpu: Option<&Arc<GpuContext>>, iters: usize) -> Result<Vec<Row>, String> {
+    use crate::plane::{grow_parallel, normal_frame, seq, GrowParams};
+    let mut s = Scene::builtin("cardboard_box").map_err(|e| e.to_string())?;
+    let k = s.intrinsics;
+    let frames: Vec<Vec<u16>> = (0..5).map(|i| s.render(i).frame.depth).collect();
+    let refs: Vec<&[u16]> = frames.iter().map(|f| f.as_slice()).collect();
+    let nf =
+        normal_frame(k, &refs, PreprocessConfig::default(), None).map_err(|e| e.to_string())?;
+    let p = GrowParams::default();
+    let seed = crate::eval::corners::scene_seeds(&s).ok_or("cardboard_box has no seeds")?[1]; // the front face
+    let size = "512×424".to_string();
+    let cpu_par = median_ms(1, iters, || {
+        grow_parallel(&nf, seed.0, seed.1, &p, None).map(|_| ())
+    })
+    .map_err(|e| e.to_string())?;
+    let cpu_seq = median_ms(1, iters, || seq::grow(&nf, seed.0, seed.1, &p).map(|_| ()))
+        .map_err(|e| e.to_string())?;
+    let mut gpu_ms = None;
+    let mut iters_used = 0;
+    let mut passes = Vec::new();
+    if let Some(ctx) = gpu {
+        let mut g = crate::gpu::grow::GpuGrower::new(ctx.clone(), k.width, k.height)
+            .map_err(|e| e.to_string())?;
+        g.upload(&nf).map_err(|e| e.to_string())?;
+        gpu_ms = Some(
+            median_ms(2, iters, || {
+                grow_parallel(&nf, seed.0, seed.1, &p, Some(&mut g))
+                    .map(|r| iters_used = r.iterations)
+            })
+            .map_err(|e| e.to_string())?,
+        );
+        let (plane0, si) =
+            crate::plane::seed_plane(&nf, seed.0, seed.1, &p).map_err(|e| e.to_string())?;
+        let uni = crate::params::GrowUniform {
+            width: k.width,
+            height: k.height,
+            seed: si as u32,
+            max_iters: p.max_iters,
+            cos_max: p.max_angle_deg.to_radians().cos() as f32,
+            max_dist: p.max_dist_m as f32,
+            ..Default::default()
+        };
+        let n0 = plane0.normal;
+        let init = crate::params::GrowState {
+            plane: [n0[0] as f32, n0[1] as f32, n0[2] as f32, plane0.d as f32],
+            ..Default::default()
+        };
+        let t = g.time_passes(&uni, init).map_err(|e| e.to_string())?;
+        for (name, ms) in [
+            "mask",
+            "merge (union–find)",
+            "compress",
+            "reduce",
+            "finalize",
+        ]
+        .iter()
+        .zip(t)
+        {
+            passes.push(Row {
+                stage: format!("  grow pass: {name}"),
+                size: "512×424".into(),
+                cpu_ms: None,
+                gpu_ms: None,
+                kernel_ms: Some(ms),
+            });
+        }
+    }
+    let mut rows = vec![
+        Row {
+            stage: format!("grow plane, parallel ({iters_used} iterations)"),
+            size: size.clone(),
+            cpu_ms: Some(cpu_par),
+            gpu_ms,
+            kernel_ms: None,
+        },
+        Row {
+            stage: "grow plane, sequential (paper, CPU only)".into(),
+            size,
+            cpu_ms: Some(cpu_seq),
+            gpu_ms: None,
+            kernel_ms: None,
+        },
+    ];
+    rows.extend(passes);
+    Ok(rows)
+}
+
 /// Scene rendering time per frame (CPU only).
 pub fn render_row(iters: usize) -> Option<Row> {
     let mut s = Scene::builtin("cardboard_box").ok()?;

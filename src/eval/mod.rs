@@ -1,3 +1,4 @@
 //! Evaluations and benchmarks that print the figures the issues ask for.
 
 pub mod bench;
+pub mod corners;

@@ -3,6 +3,7 @@
 pub mod average;
 pub mod bilateral;
 pub mod context;
+pub mod grow;
 pub mod normals;
 pub mod pipeline;
 

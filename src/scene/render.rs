@@ -665,6 +665,44 @@ impl Scene {
         }
     }
 
+    /// The truth of frame `i` alone (hand poses, fingertips, gestures), without ray casting.
+    pub fn render_truth_only(&self, i: usize) -> TruthFrame {
+        let k = self.intrinsics;
+        let t = i as f64 / self.cfg.fps;
+        let mut hands = Vec::new();
+        if let Some(op) = self
+            .cfg
+            .operator
+            .as_ref()
+            .map(|o| operator::pose(o, t, self.cam))
+        {
+            let spine_mid_z = op
+                .joints
+                .iter()
+                .find(|(n, _)| *n == "SpineMid")
+                .map(|j| j.1.z)
+                .unwrap_or(0.0);
+            for (hp, hm) in &op.hands {
+                let cap = self.to_camera(hm.tip);
+                let tip_c = cap - cap.normalize() * hm.tip_radius;
+                hands.push(TruthHand {
+                    side: hp.side.name().into(),
+                    tip_px: k.project(tip_c.to_array()).unwrap_or([-1.0, -1.0]),
+                    tip: tip_c.to_array(),
+                    gesture: hp.gesture.name().into(),
+                    fingers: hp.gesture.fingers(),
+                    palm: self.to_camera(hp.palm).to_array(),
+                    raised: hp.palm.z > spine_mid_z,
+                    tip_visible: false,
+                });
+            }
+        }
+        TruthFrame {
+            index: i as u32,
+            hands,
+        }
+    }
+
     fn shape_to_cam(&self, s: &Shape) -> Shape {
         let r = self.rot;
         let p = |x: DVec3| self.to_camera(x);

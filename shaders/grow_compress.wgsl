@@ -1,0 +1,53 @@
+// pointpath.grow_compress — path compression after the merge: every candidate's label becomes
+// its component's root (the component's smallest pixel index).
+//
+// Inputs:  @group(0) @binding(0) params: GrowParams (uniform)
+//          @group(0) @binding(1) state: GrowState   (read) — done flag
+// In/out:  @group(0) @binding(2) labels: array<atomic<u32>>
+// Dispatch: 1D over pixels, workgroups of 256; skipped once state.done is set.
+// CPU reference: src/cpu/grow.rs `label_components`. Indices clamped as in grow_merge.wgsl.
+
+struct GrowParams {
+    width: u32,
+    height: u32,
+    seed: u32,
+    max_iters: u32,
+    cos_max: f32,
+    max_dist: f32,
+    _pad0: f32,
+    _pad1: f32,
+}
+
+struct GrowState {
+    plane: vec4<f32>,
+    count: u32,
+    done: u32,
+    iter: u32,
+    _pad: u32,
+    counts: array<u32, 16>,
+}
+
+@group(0) @binding(0) var<uniform> params: GrowParams;
+@group(0) @binding(1) var<storage, read> state: GrowState;
+@group(0) @binding(2) var<storage, read_write> labels: array<atomic<u32>>;
+
+@compute @workgroup_size(256, 1, 1)
+fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
+    let i = gid.x;
+    let last = params.width * params.height - 1u;
+    if (i > last || state.done != 0u) {
+        return;
+    }
+    if (atomicLoad(&labels[i]) == 0xffffffffu) {
+        return;
+    }
+    var r = i;
+    loop {
+        let p = min(atomicLoad(&labels[r]), last);
+        if (p == r) {
+            break;
+        }
+        r = p;
+    }
+    atomicStore(&labels[i], r);
+}

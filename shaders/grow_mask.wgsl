@@ -1,0 +1,50 @@
+// pointpath.grow_mask — candidate mask of the parallel plane grower, as initial labels.
+//
+// Inputs:  @group(0) @binding(0) params: GrowParams (uniform)
+//          @group(0) @binding(1) vertices: array<vec4<f32>> (read) — metres, w = validity
+//          @group(0) @binding(2) normals: array<vec4<f32>>  (read) — unit, w = validity
+//          @group(0) @binding(3) state: GrowState           (read) — current plane, done flag
+// Outputs: @group(0) @binding(4) labels: array<u32>         (write) — the pixel's own index when
+//                                it is a candidate (normal within θ of the plane's normal and
+//                                point within d of the plane), 0xffffffff otherwise
+// Dispatch: 1D over pixels, workgroups of 256. Skipped (no writes) once state.done is set.
+// CPU reference: src/cpu/grow.rs `mask_invocation`. Indices: i < width·height = buffer lengths.
+
+struct GrowParams {
+    width: u32,
+    height: u32,
+    seed: u32,
+    max_iters: u32,
+    cos_max: f32,
+    max_dist: f32,
+    _pad0: f32,
+    _pad1: f32,
+}
+
+struct GrowState {
+    plane: vec4<f32>,
+    count: u32,
+    done: u32,
+    iter: u32,
+    _pad: u32,
+    counts: array<u32, 16>,
+}
+
+@group(0) @binding(0) var<uniform> params: GrowParams;
+@group(0) @binding(1) var<storage, read> vertices: array<vec4<f32>>;
+@group(0) @binding(2) var<storage, read> normals: array<vec4<f32>>;
+@group(0) @binding(3) var<storage, read> state: GrowState;
+@group(0) @binding(4) var<storage, read_write> labels: array<u32>;
+
+@compute @workgroup_size(256, 1, 1)
+fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
+    let i = gid.x;
+    if (i >= params.width * params.height || state.done != 0u) {
+        return;
+    }
+    let n = normals[i];
+    let p = vertices[i];
+    let pl = state.plane;
+    let cand = n.w > 0.0 && dot(n.xyz, pl.xyz) >= params.cos_max && abs(dot(pl.xyz, p.xyz) + pl.w) <= params.max_dist;
+    labels[i] = select(0xffffffffu, i, cand);
+}

@@ -1,0 +1,91 @@
+// pointpath.grow_merge — union–find merge of 4-connected candidates (Playne & Hawick 2018,
+// "A New Algorithm for Parallel Connected-Component Labelling on GPUs"). Roots only ever move to
+// smaller indices (atomicMin), so whatever the execution order, each component ends with its
+// smallest pixel index as root: the result is deterministic and equals the CPU reference's.
+//
+// Inputs:  @group(0) @binding(0) params: GrowParams (uniform)
+//          @group(0) @binding(1) state: GrowState   (read) — done flag
+// In/out:  @group(0) @binding(2) labels: array<atomic<u32>> — parent pointers; 0xffffffff = not a
+//                                candidate (never changes here)
+// Dispatch: 1D over pixels, workgroups of 256; skipped once state.done is set.
+// CPU reference: src/cpu/grow.rs `label_components`. Indices: every followed pointer is a pixel
+// index (labels start as own indices and only take other pixels' roots); they are clamped anyway.
+
+struct GrowParams {
+    width: u32,
+    height: u32,
+    seed: u32,
+    max_iters: u32,
+    cos_max: f32,
+    max_dist: f32,
+    _pad0: f32,
+    _pad1: f32,
+}
+
+struct GrowState {
+    plane: vec4<f32>,
+    count: u32,
+    done: u32,
+    iter: u32,
+    _pad: u32,
+    counts: array<u32, 16>,
+}
+
+@group(0) @binding(0) var<uniform> params: GrowParams;
+@group(0) @binding(1) var<storage, read> state: GrowState;
+@group(0) @binding(2) var<storage, read_write> labels: array<atomic<u32>>;
+
+fn find(x: u32) -> u32 {
+    let last = params.width * params.height - 1u;
+    var r = x;
+    loop {
+        let p = min(atomicLoad(&labels[r]), last);
+        if (p == r) {
+            break;
+        }
+        r = p;
+    }
+    return r;
+}
+
+fn unite(a0: u32, b0: u32) {
+    var a = a0;
+    var b = b0;
+    loop {
+        a = find(a);
+        b = find(b);
+        if (a < b) {
+            let old = atomicMin(&labels[b], a);
+            if (old == b) {
+                break;
+            }
+            b = old;
+        } else if (b < a) {
+            let old = atomicMin(&labels[a], b);
+            if (old == a) {
+                break;
+            }
+            a = old;
+        } else {
+            break;
+        }
+    }
+}
+
+@compute @workgroup_size(256, 1, 1)
+fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
+    let i = gid.x;
+    let w = params.width;
+    if (i >= w * params.height || state.done != 0u) {
+        return;
+    }
+    if (atomicLoad(&labels[i]) == 0xffffffffu) {
+        return;
+    }
+    if (i % w > 0u && atomicLoad(&labels[i - 1u]) != 0xffffffffu) {
+        unite(i, i - 1u);
+    }
+    if (i >= w && atomicLoad(&labels[i - w]) != 0xffffffffu) {
+        unite(i, i - w);
+    }
+}

@@ -1,0 +1,189 @@
+//! `pointpath eval corners`: the paper's Table 1 — corner-point error over repeated attempts on
+//! the material scenes, both edge variants, beside the paper's figures.
+
+use crate::edge::{edge_from_seeds, EdgeParams, Method};
+use crate::io::session::Truth;
+use crate::params::PreprocessConfig;
+use crate::plane::{normal_frame, GrowParams, Grower};
+use crate::scene::Scene;
+use std::sync::Arc;
+
+/// The paper's Table 1: (scene, mean mm, σ mm) of the corner points (20 tries each).
+pub const PAPER: [(&str, f64, f64); 3] = [
+    ("cardboard_box", 5.14, 1.24),
+    ("aluminium_treated", 7.17, 1.84),
+    ("aluminium_angle", 6.99, 4.44),
+];
+
+/// Distance statistics of one scene and variant.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct Stats {
+    pub scene: String,
+    pub method: Method,
+    /// Every corner distance, mm (two per successful attempt).
+    pub errors_mm: Vec<f64>,
+    pub failures: usize,
+    pub mean_mm: f64,
+    pub std_mm: f64,
+    /// ISO 9283 repeatability form: mean + 3σ.
+    pub repeatability_mm: f64,
+}
+
+fn dist(a: [f64; 3], b: [f64; 3]) -> f64 {
+    ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
+}
+
+/// Corner errors (mm) of a found segment against the truth, pairing ends the cheaper way round.
+pub fn corner_errors(start: [f64; 3], end: [f64; 3], t: &Truth) -> [f64; 2] {
+    let straight = [dist(start, t.start), dist(end, t.end)];
+    let crossed = [dist(start, t.end), dist(end, t.start)];
+    let e = if straight[0] + straight[1] <= crossed[0] + crossed[1] {
+        straight
+    } else {
+        crossed
+    };
+    [e[0] * 1000.0, e[1] * 1000.0]
+}
+
+/// The seeds a pointing operator gives in a rendered teach-in: the true fingertip pixel of the
+/// right hand in the last pointing frame before each fist.
+pub fn truth_seeds(t: &Truth) -> Option<[(i64, i64); 2]> {
+    let mut seeds = Vec::new();
+    let mut last_point: Option<(i64, i64)> = None;
+    let mut prev = String::new();
+    for f in &t.frames {
+        let Some(h) = f.hands.iter().find(|h| h.side == "right") else {
+            continue;
+        };
+        if h.gesture == "point" {
+            last_point = Some((h.tip_px[0].round() as i64, h.tip_px[1].round() as i64));
+        }
+        if h.gesture == "fist" && prev == "point" {
+            if let Some(s) = last_point.take() {
+                seeds.push(s);
+            }
+        }
+        prev = h.gesture.clone();
+    }
+    (seeds.len() >= 2).then(|| [seeds[0], seeds[1]])
+}
+
+/// The two seeds of a built-in teach-in scene (see [`truth_seeds`]), from its timeline alone.
+pub fn scene_seeds(scene: &Scene) -> Option<[(i64, i64); 2]> {
+    let mut t = scene.truth_header();
+    t.frames = (0..scene.frame_count())
+        .map(|i| scene.render_truth_only(i))
+        .collect();
+    truth_seeds(&t)
+}
+
+/// Summary statistics of a list of errors.
+pub fn stats(scene: &str, method: Method, errors_mm: Vec<f64>, failures: usize) -> Stats {
+    let n = errors_mm.len().max(1) as f64;
+    let mean = errors_mm.iter().sum::<f64>() / n;
+    let var = errors_mm.iter().map(|e| (e - mean).powi(2)).sum::<f64>() / (n - 1.0).max(1.0);
+    let std = var.sqrt();
+    Stats {
+        scene: scene.into(),
+        method,
+        errors_mm,
+        failures,
+        mean_mm: mean,
+        std_mm: std,
+        repeatability_mm: mean + 3.0 * std,
+    }
+}
+
+/// Runs `attempts` independent renders (seed = attempt) of each scene and measures both variants.
+pub fn run(
+    scenes: &[&str],
+    attempts: usize,
+    grower: Grower,
+    gpu: Option<&Arc<crate::gpu::GpuContext>>,
+    progress: &indicatif::ProgressBar,
+) -> Result<Vec<Stats>, String> {
+    let cfg = PreprocessConfig::default();
+    let gp = GrowParams::default();
+    let ep = EdgeParams::default();
+    let mut out = Vec::new();
+    let mut grower_gpu = None;
+    for name in scenes {
+        let mut scene = Scene::builtin(name).map_err(|e| e.to_string())?;
+        let truth = scene.truth_header();
+        // Seeds from the timeline (they do not depend on the noise seed).
+        let seeds = scene_seeds(&scene)
+            .ok_or_else(|| format!("{name}: the timeline has no two point→fist confirmations"))?;
+        let k = scene.intrinsics;
+        if let (Some(ctx), Grower::Parallel, None) = (gpu, grower, &grower_gpu) {
+            grower_gpu = Some(
+                crate::gpu::grow::GpuGrower::new(ctx.clone(), k.width, k.height)
+                    .map_err(|e| e.to_string())?,
+            );
+        }
+        let mut errs = [Vec::new(), Vec::new()];
+        let mut failures = 0;
+        for a in 0..attempts {
+            scene.set_seed(1000 + a as u64);
+            let frames: Vec<Vec<u16>> = (0..cfg.frames as usize)
+                .map(|i| scene.render(i).frame.depth)
+                .collect();
+            let refs: Vec<&[u16]> = frames.iter().map(|f| f.as_slice()).collect();
+            let nf = normal_frame(k, &refs, cfg, gpu).map_err(|e| e.to_string())?;
+            if let Some(g) = grower_gpu.as_mut() {
+                g.upload(&nf).map_err(|e| e.to_string())?;
+            }
+            match edge_from_seeds(&nf, seeds, grower, &gp, &ep, grower_gpu.as_mut()) {
+                Ok((e, _)) => {
+                    for (j, m) in [Method::Paper, Method::Accurate].into_iter().enumerate() {
+                        let s = e.segment(m);
+                        errs[j].extend(corner_errors(s.start, s.end, &truth));
+                    }
+                }
+                Err(e) => {
+                    progress.println(format!("{name} attempt {a}: {e}"));
+                    failures += 1
+                }
+            }
+            progress.inc(1);
+        }
+        for (j, m) in [Method::Paper, Method::Accurate].into_iter().enumerate() {
+            out.push(stats(name, m, std::mem::take(&mut errs[j]), failures));
+        }
+    }
+    Ok(out)
+}
+
+/// The Table 1 text: ours beside the paper's.
+pub fn table(rows: &[Stats]) -> String {
+    let mut s = format!(
+        "{:<20} {:<9} {:>6} {:>9} {:>8} {:>10} {:>9} | {:>10} {:>8} {:>10}\n",
+        "scene",
+        "method",
+        "n",
+        "mean mm",
+        "σ mm",
+        "mean+3σ",
+        "failures",
+        "paper mean",
+        "paper σ",
+        "paper m+3σ"
+    );
+    for r in rows {
+        let p = PAPER.iter().find(|p| p.0 == r.scene);
+        let (pm, ps) = p.map(|p| (p.1, p.2)).unwrap_or((f64::NAN, f64::NAN));
+        s += &format!(
+            "{:<20} {:<9} {:>6} {:>9.2} {:>8.2} {:>10.2} {:>9} | {:>10.2} {:>8.2} {:>10.2}\n",
+            r.scene,
+            format!("{:?}", r.method).to_lowercase(),
+            r.errors_mm.len(),
+            r.mean_mm,
+            r.std_mm,
+            r.repeatability_mm,
+            r.failures,
+            pm,
+            ps,
+            pm + 3.0 * ps
+        );
+    }
+    s
+}

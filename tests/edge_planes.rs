@@ -1,0 +1,285 @@
+//! Planes and edges end to end: rendered scenes against truth, the real Kinect v1 box on carpet,
+//! and every clean failure.
+
+use pointpath::edge::{edge_from_seeds, EdgeError, EdgeParams};
+use pointpath::eval::corners::{corner_errors, truth_seeds};
+use pointpath::frame::Intrinsics;
+use pointpath::io::{Input, InputOptions};
+use pointpath::params::PreprocessConfig;
+use pointpath::plane::{normal_frame, GrowParams, Grower, NormalFrame, PlaneError};
+use pointpath::scene::Scene;
+
+fn scene_frame(
+    name: &str,
+    seed: u64,
+) -> (NormalFrame, pointpath::io::session::Truth, [(i64, i64); 2]) {
+    let mut s = Scene::builtin(name).unwrap();
+    s.set_seed(seed);
+    let mut truth = s.truth_header();
+    for i in 0..s.frame_count() {
+        truth.frames.push(s.render_truth_only(i));
+    }
+    let seeds = truth_seeds(&truth).unwrap();
+    let frames: Vec<Vec<u16>> = (0..5).map(|i| s.render(i).frame.depth).collect();
+    let refs: Vec<&[u16]> = frames.iter().map(|f| f.as_slice()).collect();
+    (
+        normal_frame(s.intrinsics, &refs, PreprocessConfig::default(), None).unwrap(),
+        truth,
+        seeds,
+    )
+}
+
+#[test]
+fn edge_on_rendered_scenes_is_within_5_mm_of_truth_at_both_ends() {
+    for (name, seed) in [
+        ("cardboard_box", 1000u64),
+        ("cardboard_box", 1003),
+        ("aluminium_treated", 1001),
+    ] {
+        let (nf, truth, seeds) = scene_frame(name, seed);
+        for grower in [Grower::Parallel, Grower::Sequential] {
+            let (e, regions) = edge_from_seeds(
+                &nf,
+                seeds,
+                grower,
+                &GrowParams::default(),
+                &EdgeParams::default(),
+                None,
+            )
+            .unwrap();
+            let err = corner_errors(e.accurate.start, e.accurate.end, &truth);
+            assert!(
+                err[0] < 5.0 && err[1] < 5.0,
+                "{name}/{seed} {grower:?}: corner errors {err:?} mm"
+            );
+            assert!(
+                (e.angle_deg - 90.0).abs() < 2.0,
+                "{name}: angle {}",
+                e.angle_deg
+            );
+            assert!(regions.iter().all(|r| r.pixels > 200));
+            // The fitted planes are close to the true ones: normals within 2.5°, and the true
+            // corners within 3 mm of each fitted plane.
+            for (fp, tp) in e.planes.iter().zip(&truth.planes) {
+                let dot: f64 = (0..3).map(|k| fp.plane.normal[k] * tp.normal[k]).sum();
+                assert!(
+                    dot > 0.999,
+                    "{name}: plane normal off by {:.2}°",
+                    dot.acos().to_degrees()
+                );
+                for c in [truth.start, truth.end] {
+                    assert!(
+                        fp.plane.dist(c).abs() < 0.003,
+                        "{name}: true corner {} mm off a fitted plane",
+                        fp.plane.dist(c) * 1000.0
+                    );
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn real_kinect_v1_box_on_carpet() {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../shared/data/real/pcl_box_on_carpet");
+    let input = Input::open(
+        &dir,
+        InputOptions {
+            intrinsics: Some([525.0, 525.0, 319.5, 239.5]),
+            depth_unit_mm: None,
+        },
+    )
+    .unwrap();
+    let k = input.require_intrinsics().unwrap();
+    let frames: Vec<Vec<u16>> = (0..input.len())
+        .map(|i| input.load(i).unwrap().depth)
+        .collect();
+    let refs: Vec<&[u16]> = frames.iter().map(|f| f.as_slice()).collect();
+    let nf = normal_frame(k, &refs, PreprocessConfig::default(), None).unwrap();
+    // The default (parallel) grower. The paper's sequential grower lets its running mean drift on
+    // this structured-light data's stepped normals and finds a 70° front face (see the note).
+    for grower in [Grower::Parallel] {
+        let (e, _) = edge_from_seeds(
+            &nf,
+            [(450, 370), (455, 300)],
+            grower,
+            &GrowParams::default(),
+            &EdgeParams::default(),
+            None,
+        )
+        .unwrap();
+        assert!(
+            e.angle_deg > 80.0 && e.angle_deg < 100.0,
+            "{grower:?}: {}°",
+            e.angle_deg
+        );
+        // The edge line lies on both fitted planes along its length (RMS ≤ 5 mm; the paper's
+        // regression line through the boundary points within 10 mm, as those points sit a few
+        // pixels off the crease where the Kinect v1's depth steps roughen the normals).
+        for (seg, limit) in [(&e.accurate, 0.005), (&e.paper, 0.010)] {
+            let mut sq = 0.0;
+            let n = 50;
+            for i in 0..=n {
+                let t = i as f64 / n as f64;
+                let p: [f64; 3] =
+                    std::array::from_fn(|c| seg.start[c] + t * (seg.end[c] - seg.start[c]));
+                for fp in &e.planes {
+                    sq += fp.plane.dist(p).powi(2);
+                }
+            }
+            let rms = (sq / (2.0 * (n + 1) as f64)).sqrt();
+            assert!(
+                rms < limit,
+                "{grower:?}: edge line {rms} m RMS from the planes"
+            );
+            let len: f64 = (0..3)
+                .map(|c| (seg.end[c] - seg.start[c]).powi(2))
+                .sum::<f64>()
+                .sqrt();
+            assert!(
+                len > 0.05 && len < 0.35,
+                "edge {len} m long; the box is about 0.2 m wide"
+            );
+        }
+        // The observed edge points lie near the line (RMS ≤ 10 mm).
+        let l = &e.accurate.line;
+        let mut sq = 0.0;
+        for q in &e.edge_points {
+            let d: [f64; 3] = std::array::from_fn(|c| q[c] - l.point[c]);
+            let t: f64 = (0..3).map(|c| d[c] * l.direction[c]).sum();
+            sq += (0..3)
+                .map(|c| (d[c] - t * l.direction[c]).powi(2))
+                .sum::<f64>();
+        }
+        let rms = (sq / e.edge_points.len() as f64).sqrt();
+        assert!(
+            rms < 0.010,
+            "{grower:?}: edge points {rms} m RMS from the line"
+        );
+        // Along the box's bottom: the edge lies on the carpet plane, below the front-face seed.
+        let mid: [f64; 3] =
+            std::array::from_fn(|c| 0.5 * (e.accurate.start[c] + e.accurate.end[c]));
+        let [_, v] = k.project(mid).unwrap();
+        assert!(v > 300.0 && v < 370.0, "edge midpoint at v = {v}");
+    }
+}
+
+/// A literal normal frame from a depth function z(u, v) (metres), normals by finite differences.
+fn literal(w: u32, h: u32, z: impl Fn(f64, f64) -> f64) -> NormalFrame {
+    let k = Intrinsics {
+        width: w,
+        height: h,
+        fx: 200.0,
+        fy: 200.0,
+        cx: w as f64 / 2.0,
+        cy: h as f64 / 2.0,
+    };
+    let depth: Vec<u16> = (0..k.len())
+        .map(|i| {
+            (z((i % w as usize) as f64, (i / w as usize) as f64) * 1000.0)
+                .round()
+                .max(0.0) as u16
+        })
+        .collect();
+    let cfg = PreprocessConfig {
+        frames: 1,
+        min_valid: 1,
+        radius: 0,
+        ..Default::default()
+    };
+    normal_frame(k, &[&depth], cfg, None).unwrap()
+}
+
+#[test]
+fn clean_failures_name_the_problem() {
+    let gp = GrowParams {
+        min_pixels: 100,
+        ..Default::default()
+    };
+    let ep = EdgeParams::default();
+    let flat = literal(120, 90, |_, _| 1.0);
+    // Seeds outside, on an invalid pixel.
+    let holes = literal(120, 90, |u, _| if u < 30.0 { 0.0 } else { 1.0 });
+    for grower in [Grower::Parallel, Grower::Sequential] {
+        let e = edge_from_seeds(&flat, [(-3, 10), (50, 50)], grower, &gp, &ep, None).unwrap_err();
+        assert!(
+            matches!(e, EdgeError::Plane(PlaneError::SeedOutside { .. })),
+            "{e}"
+        );
+        let e = edge_from_seeds(&holes, [(10, 10), (60, 50)], grower, &gp, &ep, None).unwrap_err();
+        assert!(
+            matches!(
+                e,
+                EdgeError::Plane(PlaneError::SeedInvalid { u: 10, v: 10 })
+            ),
+            "{e}"
+        );
+        assert!(e.to_string().contains("invalid pixel"));
+        // The same plane twice.
+        let e = edge_from_seeds(&flat, [(20, 20), (90, 60)], grower, &gp, &ep, None).unwrap_err();
+        assert!(matches!(e, EdgeError::SamePlane { .. }), "{e}");
+        // Two parallel planes (a 5 cm step): nearly parallel.
+        let step = literal(120, 90, |u, _| if u < 60.0 { 1.0 } else { 1.05 });
+        let e = edge_from_seeds(&step, [(20, 45), (100, 45)], grower, &gp, &ep, None).unwrap_err();
+        assert!(matches!(e, EdgeError::NearlyParallel { .. }), "{e}");
+        // Two planes at an angle, separated by a gap of no data: no shared boundary.
+        let apart = literal(120, 90, |u, _| {
+            if u < 50.0 {
+                1.0
+            } else if u < 70.0 {
+                0.0
+            } else {
+                1.0 + (u - 70.0) * 0.005
+            }
+        });
+        let e = edge_from_seeds(&apart, [(20, 45), (100, 45)], grower, &gp, &ep, None).unwrap_err();
+        assert!(matches!(e, EdgeError::NoSharedBoundary { .. }), "{e}");
+        // Region too small: a small patch surrounded by a different surface.
+        let small = literal(120, 90, |u, v| {
+            if (55.0..65.0).contains(&u) && (40.0..50.0).contains(&v) {
+                1.0
+            } else {
+                1.3 + u * 0.004
+            }
+        });
+        let e = edge_from_seeds(
+            &small,
+            [(60, 45), (100, 45)],
+            grower,
+            &GrowParams {
+                min_pixels: 150,
+                ..gp
+            },
+            &ep,
+            None,
+        )
+        .unwrap_err();
+        assert!(
+            matches!(e, EdgeError::Plane(PlaneError::TooSmall { .. })),
+            "{e}"
+        );
+    }
+}
+
+#[test]
+fn edge_cli_rejects_all_zero_depth() {
+    let tmp = tempfile::tempdir().unwrap();
+    let p = tmp.path().join("zero.png");
+    pointpath::io::png::write_depth(&p, 64, 48, &vec![0u16; 64 * 48]).unwrap();
+    let e = pointpath::cli::edge(
+        &p,
+        InputOptions {
+            intrinsics: Some([50.0, 50.0, 32.0, 24.0]),
+            depth_unit_mm: None,
+        },
+        [(10, 10), (40, 40)],
+        pointpath::edge::Method::Accurate,
+        Grower::Parallel,
+        pointpath::gpu::Backend::Cpu,
+        None,
+    )
+    .err()
+    .unwrap();
+    assert!(e.to_string().contains("every depth sample is 0"), "{e}");
+}
