@@ -6,26 +6,7 @@
 // In/out:  @group(0) @binding(2) labels: array<atomic<u32>>
 // Dispatch: 1D over pixels, workgroups of 256; skipped once state.done is set.
 // CPU reference: src/cpu/grow.rs `label_components`. Indices clamped as in grow_merge.wgsl.
-
-struct GrowParams {
-    width: u32,
-    height: u32,
-    seed: u32,
-    max_iters: u32,
-    cos_max: f32,
-    max_dist: f32,
-    _pad0: f32,
-    _pad1: f32,
-}
-
-struct GrowState {
-    plane: vec4<f32>,
-    count: u32,
-    done: u32,
-    iter: u32,
-    _pad: u32,
-    counts: array<u32, 16>,
-}
+// GrowParams and GrowState come from grow_common.wgsl.
 
 @group(0) @binding(0) var<uniform> params: GrowParams;
 @group(0) @binding(1) var<storage, read> state: GrowState;

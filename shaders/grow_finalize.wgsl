@@ -7,26 +7,7 @@
 // Converged (done = 1) when the region's pixel count repeats, when it is empty, or after
 // max_iters iterations. Dispatch: one workgroup of one invocation (the partials are summed in
 // order, as the CPU reference does). CPU reference: src/cpu/grow.rs `finalize`.
-
-struct GrowParams {
-    width: u32,
-    height: u32,
-    seed: u32,
-    max_iters: u32,
-    cos_max: f32,
-    max_dist: f32,
-    _pad0: f32,
-    _pad1: f32,
-}
-
-struct GrowState {
-    plane: vec4<f32>,
-    count: u32,
-    done: u32,
-    iter: u32,
-    _pad: u32,
-    counts: array<u32, 16>,
-}
+// GrowParams and GrowState come from grow_common.wgsl.
 
 @group(0) @binding(0) var<uniform> params: GrowParams;
 @group(0) @binding(1) var<storage, read> partials: array<vec4<f32>>;

@@ -13,26 +13,7 @@
 // the same additions. Few workgroups keep the barriers (costly on CPU drivers) few.
 // Dispatch: 1D, one workgroup of 256 per 4096 pixels; skipped once state.done is set.
 // CPU reference: src/cpu/grow.rs `reduce`. Indices: i < width·height; seed < width·height.
-
-struct GrowParams {
-    width: u32,
-    height: u32,
-    seed: u32,
-    max_iters: u32,
-    cos_max: f32,
-    max_dist: f32,
-    _pad0: f32,
-    _pad1: f32,
-}
-
-struct GrowState {
-    plane: vec4<f32>,
-    count: u32,
-    done: u32,
-    iter: u32,
-    _pad: u32,
-    counts: array<u32, 16>,
-}
+// GrowParams and GrowState come from grow_common.wgsl.
 
 @group(0) @binding(0) var<uniform> params: GrowParams;
 @group(0) @binding(1) var<storage, read> vertices: array<vec4<f32>>;

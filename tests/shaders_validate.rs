@@ -9,7 +9,15 @@ fn every_shader_parses_and_validates() {
         if p.extension().is_none_or(|x| x != "wgsl") {
             continue;
         }
-        let src = std::fs::read_to_string(&p).unwrap();
+        let mut src = std::fs::read_to_string(&p).unwrap();
+        let name = p.file_name().unwrap().to_string_lossy().into_owned();
+        if name.starts_with("grow_") && name != "grow_common.wgsl" {
+            // The host prepends the shared structs to every grow stage.
+            src = format!(
+                "{}\n{src}",
+                std::fs::read_to_string(dir.join("grow_common.wgsl")).unwrap()
+            );
+        }
         let module = naga::front::wgsl::parse_str(&src)
             .unwrap_or_else(|e| panic!("{}: {}", p.display(), e.emit_to_string(&src)));
         naga::valid::Validator::new(

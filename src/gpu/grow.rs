@@ -7,11 +7,17 @@ use crate::params::{GrowState, GrowUniform};
 use crate::plane::NormalFrame;
 use std::sync::Arc;
 
+/// Structs shared by the grow stages, prepended to each.
+pub const COMMON: &str = include_str!("../../shaders/grow_common.wgsl");
 const MASK: &str = include_str!("../../shaders/grow_mask.wgsl");
 const MERGE: &str = include_str!("../../shaders/grow_merge.wgsl");
 const COMPRESS: &str = include_str!("../../shaders/grow_compress.wgsl");
 const REDUCE: &str = include_str!("../../shaders/grow_reduce.wgsl");
 const FINALIZE: &str = include_str!("../../shaders/grow_finalize.wgsl");
+
+fn with_common(src: &str) -> String {
+    format!("{COMMON}\n{src}")
+}
 
 /// The GPU grower for one image size; upload a normal frame, then grow any number of planes.
 pub struct GpuGrower {
@@ -44,13 +50,28 @@ impl GpuGrower {
         let l_compress = ctx.layout("pointpath.grow_compress", &[true, false]);
         let l_reduce = ctx.layout("pointpath.grow_reduce", &[true, true, true, true, false]);
         let l_final = ctx.layout("pointpath.grow_finalize", &[true, false]);
-        let mask = ctx.compute_pipeline("pointpath.grow_mask", MASK, &l_mask, false)?;
-        let merge = ctx.compute_pipeline("pointpath.grow_merge", MERGE, &l_merge, false)?;
-        let compress =
-            ctx.compute_pipeline("pointpath.grow_compress", COMPRESS, &l_compress, false)?;
-        let reduce = ctx.compute_pipeline("pointpath.grow_reduce", REDUCE, &l_reduce, false)?;
-        let finalize =
-            ctx.compute_pipeline("pointpath.grow_finalize", FINALIZE, &l_final, false)?;
+        let mask =
+            ctx.compute_pipeline("pointpath.grow_mask", &with_common(MASK), &l_mask, false)?;
+        let merge =
+            ctx.compute_pipeline("pointpath.grow_merge", &with_common(MERGE), &l_merge, false)?;
+        let compress = ctx.compute_pipeline(
+            "pointpath.grow_compress",
+            &with_common(COMPRESS),
+            &l_compress,
+            false,
+        )?;
+        let reduce = ctx.compute_pipeline(
+            "pointpath.grow_reduce",
+            &with_common(REDUCE),
+            &l_reduce,
+            false,
+        )?;
+        let finalize = ctx.compute_pipeline(
+            "pointpath.grow_finalize",
+            &with_common(FINALIZE),
+            &l_final,
+            false,
+        )?;
         let uniform = ctx.uniform("pointpath.grow.params", &GrowUniform::default());
         let vertices = ctx.storage("pointpath.grow.vertices", n as u64 * 16);
         let normals = ctx.storage("pointpath.grow.normals", n as u64 * 16);
