@@ -269,6 +269,7 @@ pub fn bench(
     let bar = progress_spinner(progress, "benchmarking");
     let mut rows = bench::preprocess_rows(ctx.as_ref(), &sizes, iters)?;
     rows.extend(bench::grow_rows(ctx.as_ref(), iters).map_err(CliError::Usage)?);
+    rows.extend(bench::hand_row(iters));
     rows.extend(bench::render_row(iters.min(20)));
     bar.finish_and_clear();
     out += &bench::table(&rows);
@@ -608,4 +609,176 @@ pub fn eval_corners(
         out += &format!("\nplot: {} (dots: corner errors, rows top to bottom in table order; orange paper variant, blue accurate; black: mean, purple: mean+3σ, green: the paper's mean)\n", p.display());
     }
     Ok(out)
+}
+
+/// `pointpath eval hand`.
+pub fn eval_hand(
+    scenes: &[String],
+    frames: Option<usize>,
+    json: Option<&Path>,
+    show: bool,
+) -> Result<String, CliError> {
+    let names: Vec<String> = if scenes.is_empty() {
+        vec!["gestures".into()]
+    } else {
+        scenes.to_vec()
+    };
+    let loaded: Vec<Scene> = names
+        .iter()
+        .map(|n| open_scene(n))
+        .collect::<Result<_, _>>()?;
+    let total: usize = loaded
+        .iter()
+        .map(|s| frames.unwrap_or(usize::MAX).min(s.frame_count()))
+        .sum();
+    let bar = progress(total as u64, show, "frames");
+    let e = crate::eval::hand::run(&loaded, &crate::hand::HandParams::default(), frames, &bar);
+    bar.finish_and_clear();
+    if let Some(p) = json {
+        let text = serde_json::to_string_pretty(&e).map_err(|e| CliError::Usage(e.to_string()))?;
+        io::write_atomic(p, text.as_bytes())?;
+    }
+    Ok(format!(
+        "scenes: {}\n{}",
+        names.join(", "),
+        crate::eval::hand::report(&e)
+    ))
+}
+
+/// Draws the paper's Fig. 3 for one hand: contour, Voronoi edges, palm circle, the 3.5·r arm
+/// circle, the 110° cone, hull candidates (kept green, dropped grey), fingertips, pointed pixel.
+pub fn hand_overlay(
+    c: &mut Canvas,
+    d: &crate::hand::HandDetection,
+    p: &crate::hand::HandParams,
+    depth: &[u16],
+    w: usize,
+) {
+    let inside = |x: f64, y: f64| {
+        let (xi, yi) = (x.round() as i64, y.round() as i64);
+        xi >= 0 && yi >= 0 && (xi as usize) < w && (yi as u32) < c.height && {
+            let i = yi as usize * w + xi as usize;
+            depth[i] > 0
+                && d.contour
+                    .iter()
+                    .any(|&(cx, cy)| (cx as i64 - xi).abs() <= 40 && (cy as i64 - yi).abs() <= 40)
+        }
+    };
+    for (a, b) in crate::hand::palm::voronoi_edges(&d.contour, |x, y| {
+        (x - d.palm.cx).hypot(y - d.palm.cy) < p.arm_circle * d.palm.r && inside(x, y)
+    }) {
+        c.line(a, b, [0, 160, 200]);
+    }
+    for &(x, y) in &d.contour {
+        c.put(x as i64, y as i64, [255, 255, 255]);
+    }
+    let ctr = [d.palm.cx, d.palm.cy];
+    c.circle(ctr, d.palm.r, [0, 255, 0]);
+    c.circle(ctr, p.arm_circle * d.palm.r, [255, 255, 0]);
+    let base = d.wrist_dir[1].atan2(d.wrist_dir[0]);
+    for s in [-1.0, 1.0] {
+        let a = base + s * p.max_angle_deg.to_radians();
+        let l = p.arm_circle * d.palm.r;
+        c.line(
+            ctr,
+            [ctr[0] + l * a.cos(), ctr[1] + l * a.sin()],
+            [255, 0, 255],
+        );
+    }
+    for &((x, y), kept) in &d.candidates {
+        c.dot(
+            [x as f64, y as f64],
+            1,
+            if kept { [0, 200, 0] } else { [110, 110, 110] },
+        );
+    }
+    for t in &d.tips {
+        c.dot(t.px, 2, [255, 0, 0]);
+    }
+    if let Some(px) = d.pointed_px {
+        c.circle(px, 4.0, [255, 128, 0]);
+        if let Some(t) = d.pointing {
+            c.line(t.px, px, [255, 128, 0]);
+        }
+    }
+}
+
+/// `pointpath hand`: detections for every frame of an input.
+pub fn hand(
+    path: &Path,
+    opts: InputOptions,
+    json: Option<&Path>,
+    overlay: Option<&Path>,
+    show: bool,
+) -> Result<String, CliError> {
+    use crate::hand::{detect, gesture::Debouncer, HandParams, HandSource};
+    let input = Input::open(path, opts)?;
+    let k = input.require_intrinsics()?;
+    let p = HandParams::default();
+    if let Some(dir) = overlay {
+        std::fs::create_dir_all(dir).map_err(|e| io::IoError::Os {
+            path: dir.to_path_buf(),
+            source: e,
+        })?;
+    }
+    let bar = progress(input.len() as u64, show, "frames");
+    let mut deb: std::collections::HashMap<&'static str, Debouncer> =
+        std::collections::HashMap::new();
+    let mut frames = Vec::new();
+    let mut text = String::new();
+    for i in 0..input.len() {
+        let f = input.load(i)?;
+        let dets = detect(&f, &k, &p);
+        let mut hands = Vec::new();
+        for d in &dets {
+            let key = match d.source {
+                HandSource::Right => "right",
+                HandSource::Left => "left",
+                HandSource::Blob => "blob",
+            };
+            let pubd = deb
+                .entry(key)
+                .or_insert_with(|| Debouncer::new(p.debounce))
+                .push(d.raw);
+            let _ = writeln!(
+                text,
+                "frame {:>5} {:>5}: palm ({:.0}, {:.0}) r {:.1} px, {} tips, raw {:?}, debounced {:?}{}",
+                f.index,
+                key,
+                d.palm.cx,
+                d.palm.cy,
+                d.palm.r,
+                d.tips.len(),
+                d.raw,
+                pubd,
+                d.pointing.map(|t| format!(", tip ({:.0}, {:.0}) at {:.3} m", t.px[0], t.px[1], t.p[2])).unwrap_or_default()
+            );
+            hands.push(serde_json::json!({"side": key, "detection": d, "debounced": pubd}));
+        }
+        if dets.is_empty() {
+            let _ = writeln!(text, "frame {:>5}: no hand", f.index);
+        }
+        if let Some(dir) = overlay {
+            let mut c = Canvas::from_depth(k.width, k.height, &f.depth);
+            for d in &dets {
+                hand_overlay(&mut c, d, &p, &f.depth, k.width as usize);
+            }
+            io::png::write_rgb(
+                &dir.join(format!("hand_{i:06}.png")),
+                k.width,
+                k.height,
+                &c.rgb,
+            )?;
+        }
+        frames.push(serde_json::json!({"index": f.index, "t_ms": f.t_ms, "hands": hands}));
+        bar.inc(1);
+    }
+    bar.finish_and_clear();
+    if let Some(p) = json {
+        let doc = serde_json::json!({"params": p, "frames": frames});
+        let s = serde_json::to_string_pretty(&doc).map_err(|e| CliError::Usage(e.to_string()))?;
+        io::write_atomic(p, s.as_bytes())?;
+        return Ok(format!("wrote {} frames to {}\n", input.len(), p.display()));
+    }
+    Ok(text)
 }

@@ -6,6 +6,7 @@ pub mod edge;
 pub mod eval;
 pub mod frame;
 pub mod gpu;
+pub mod hand;
 pub mod io;
 pub mod params;
 pub mod plane;

@@ -93,6 +93,22 @@ enum Cmd {
         #[arg(long)]
         overlay: Option<PathBuf>,
     },
+    /// Find the hands in every frame: palm, fingertips, gestures (raw and debounced), pointed pixel.
+    Hand {
+        input: PathBuf,
+        #[command(flatten)]
+        args: InputArgs,
+        /// Write the per-frame detections as JSON here (default: a summary line per frame).
+        #[arg(long)]
+        json: Option<PathBuf>,
+        /// Write one picture per frame like the paper's Fig. 3 into this folder.
+        #[arg(long)]
+        overlay: Option<PathBuf>,
+        /// Hand detection runs on the CPU (its stages are sequential per hand); accepted for
+        /// uniformity with the other commands.
+        #[arg(long, value_enum, default_value = "auto")]
+        backend: Backend,
+    },
     /// Evaluations against rendered truth.
     Eval {
         #[command(subcommand)]
@@ -108,6 +124,15 @@ enum Cmd {
 
 #[derive(Subcommand)]
 enum EvalCmd {
+    /// Fingertips and gestures on rendered sequences (default: the built-in gestures scene).
+    Hand {
+        scenes: Vec<String>,
+        /// Only the first N frames of each scene.
+        #[arg(long)]
+        frames: Option<usize>,
+        #[arg(long)]
+        json: Option<PathBuf>,
+    },
     /// The paper's Table 1: corner-point errors over repeated attempts on the material scenes.
     Corners {
         #[arg(long, default_value_t = 20)]
@@ -246,6 +271,32 @@ fn run() -> Result<(), CliError> {
                 }
                 None => println!("{text}"),
             }
+        }
+        Cmd::Hand {
+            input,
+            args,
+            json,
+            overlay,
+            backend: _,
+        } => {
+            let opts = InputOptions {
+                intrinsics: args.intrinsics,
+                depth_unit_mm: args.depth_unit,
+            };
+            print!(
+                "{}",
+                cli::hand(&input, opts, json.as_deref(), overlay.as_deref(), tty)?
+            );
+        }
+        Cmd::Eval {
+            what:
+                EvalCmd::Hand {
+                    scenes,
+                    frames,
+                    json,
+                },
+        } => {
+            print!("{}", cli::eval_hand(&scenes, frames, json.as_deref(), tty)?);
         }
         Cmd::Eval {
             what:

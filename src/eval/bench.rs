@@ -290,6 +290,25 @@ pub fn grow_rows(gpu: Option<&Arc<GpuContext>>, iters: usize) -> Result<Vec<Row>
     Ok(rows)
 }
 
+/// Hand detection per frame (skeleton mode, right hand open at 0.8 m), CPU only.
+pub fn hand_row(iters: usize) -> Option<Row> {
+    let mut s = Scene::builtin("gestures").ok()?;
+    let f = s.render(163).frame;
+    let k = s.intrinsics;
+    let p = crate::hand::HandParams::default();
+    let ms = median_ms(1, iters, || {
+        Ok::<(), ()>(drop(crate::hand::detect(&f, &k, &p)))
+    })
+    .ok()?;
+    Some(Row {
+        stage: "hand detection (both hands, CPU)".into(),
+        size: "512×424".into(),
+        cpu_ms: Some(ms),
+        gpu_ms: None,
+        kernel_ms: None,
+    })
+}
+
 /// Scene rendering time per frame (CPU only).
 pub fn render_row(iters: usize) -> Option<Row> {
     let mut s = Scene::builtin("cardboard_box").ok()?;

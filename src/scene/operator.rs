@@ -6,7 +6,10 @@ use super::geom::Shape;
 use glam::{DMat3, DVec3};
 
 /// Hand gestures of the paper's §3, by number of extended fingers.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+#[derive(
+    Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, serde::Serialize, serde::Deserialize,
+)]
+#[serde(rename_all = "snake_case")]
 pub enum Gesture {
     Fist,
     Point,

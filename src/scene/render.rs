@@ -41,6 +41,8 @@ pub struct Face {
 /// A renderable scene.
 pub struct Scene {
     pub cfg: SceneConfig,
+    /// The TOML text it was loaded from.
+    pub source_toml: String,
     pub intrinsics: Intrinsics,
     pub path: PathBuf,
     /// World → camera rotation (rows: camera x, y, z axes in world) and camera centre.
@@ -318,6 +320,7 @@ impl Scene {
         let seed = cfg.seed;
         Ok(Scene {
             cfg,
+            source_toml: text.to_string(),
             intrinsics,
             path: path.into(),
             rot,
@@ -330,6 +333,11 @@ impl Scene {
             zbuf: vec![0.0; n],
             hit: vec![(u32::MAX, HitKind::Nothing); n],
         })
+    }
+
+    /// The noise seed in use.
+    pub fn seed(&self) -> u64 {
+        self.seed
     }
 
     /// Replaces the noise seed.

@@ -1,0 +1,191 @@
+//! `pointpath eval hand`: gesture confusion and accuracy, pointing-fingertip error beside the
+//! skeleton's HandTip joint, false-tip rate and time per hand, on rendered sequences.
+
+use crate::hand::gesture::{Debouncer, Gesture};
+use crate::hand::{detect, HandParams, HandSource};
+use crate::scene::Scene;
+use serde::Serialize;
+
+/// Results over all scenes.
+#[derive(Clone, Debug, Default, Serialize)]
+pub struct HandEval {
+    /// Frames with the right hand raised (the ones judged).
+    pub frames: usize,
+    /// confusion[truth][detected]: gestures fist, point, pistol, rock, open, then "none".
+    pub confusion: [[usize; 6]; 5],
+    /// Debounced accuracy, allowing the debounce latency after each change of the truth.
+    pub accuracy: f64,
+    /// Per-frame accuracy of the raw (undebounced) gesture.
+    pub raw_accuracy: f64,
+    /// Pointing fingertip 3D error, mm: median and 95th percentile; same in pixels.
+    pub tip_mm: [f64; 2],
+    pub tip_px: [f64; 2],
+    /// The skeleton's HandTipRight joint against the same truth.
+    pub handtip_mm: [f64; 2],
+    pub handtip_px: [f64; 2],
+    /// Detected tips beyond the true finger count, over all detected tips.
+    pub false_tip_rate: f64,
+    /// Mean detection time per hand, ms.
+    pub ms_per_hand: f64,
+    pub pointing_frames: usize,
+}
+
+fn idx(g: Option<Gesture>) -> usize {
+    match g {
+        Some(g) => Gesture::ALL.iter().position(|&x| x == g).unwrap_or(5),
+        None => 5,
+    }
+}
+
+fn pct(v: &mut [f64], q: f64) -> f64 {
+    if v.is_empty() {
+        return f64::NAN;
+    }
+    v.sort_by(|a, b| a.total_cmp(b));
+    v[((v.len() - 1) as f64 * q).round() as usize]
+}
+
+/// Evaluates the right hand over every frame of each scene (or the first `max_frames`).
+pub fn run(
+    scenes: &[Scene],
+    p: &HandParams,
+    max_frames: Option<usize>,
+    progress: &indicatif::ProgressBar,
+) -> HandEval {
+    let mut e = HandEval::default();
+    let (mut ok, mut ok_raw, mut judged) = (0usize, 0usize, 0usize);
+    let (mut tip_mm, mut tip_px, mut ht_mm, mut ht_px) =
+        (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    let (mut extra, mut detected_tips) = (0usize, 0usize);
+    let (mut t_total, mut hands) = (0.0f64, 0usize);
+    for scene in scenes {
+        let mut scene = clone_scene(scene);
+        let k = scene.intrinsics;
+        let n = max_frames.unwrap_or(usize::MAX).min(scene.frame_count());
+        let mut deb = Debouncer::new(p.debounce);
+        let mut last_change = 0usize;
+        let mut prev_truth: Option<String> = None;
+        for i in 0..n {
+            let rf = scene.render(i);
+            let t0 = std::time::Instant::now();
+            let dets = detect(&rf.frame, &k, p);
+            t_total += t0.elapsed().as_secs_f64() * 1000.0;
+            hands += dets.len().max(1);
+            progress.inc(1);
+            let Some(th) = rf.truth.hands.iter().find(|h| h.side == "right") else {
+                continue;
+            };
+            let d = dets.iter().find(|d| d.source == HandSource::Right);
+            let raw = d.and_then(|d| d.raw);
+            let pubd = deb.push(raw);
+            if prev_truth.as_deref() != Some(th.gesture.as_str()) {
+                last_change = i;
+                prev_truth = Some(th.gesture.clone());
+            }
+            if !th.raised {
+                continue;
+            }
+            let tg = Gesture::parse(&th.gesture).ok();
+            e.frames += 1;
+            e.confusion[idx(tg).min(4)][idx(pubd)] += 1;
+            if raw == tg {
+                ok_raw += 1;
+            }
+            if i >= last_change + p.debounce.saturating_sub(1) {
+                judged += 1;
+                if pubd == tg {
+                    ok += 1;
+                }
+            }
+            if let Some(d) = d {
+                detected_tips += d.tips.len();
+                extra += d.tips.len().saturating_sub(th.fingers as usize);
+            }
+            if tg == Some(Gesture::Point) && th.tip_visible {
+                e.pointing_frames += 1;
+                if let Some(t) = d.and_then(|d| d.pointing) {
+                    tip_mm.push(dist3(t.p, th.tip) * 1000.0);
+                    if let Some(px) = k.project(t.p) {
+                        tip_px.push(
+                            ((px[0] - th.tip_px[0]).powi(2) + (px[1] - th.tip_px[1]).powi(2))
+                                .sqrt(),
+                        );
+                    }
+                }
+                if let Some(j) = rf
+                    .frame
+                    .bodies
+                    .first()
+                    .and_then(|b| b.joints.get("HandTipRight"))
+                {
+                    ht_mm.push(dist3(j.p, th.tip) * 1000.0);
+                    if let Some(px) = k.project(j.p) {
+                        ht_px.push(
+                            ((px[0] - th.tip_px[0]).powi(2) + (px[1] - th.tip_px[1]).powi(2))
+                                .sqrt(),
+                        );
+                    }
+                }
+            }
+        }
+    }
+    e.accuracy = ok as f64 / judged.max(1) as f64;
+    e.raw_accuracy = ok_raw as f64 / e.frames.max(1) as f64;
+    e.tip_mm = [pct(&mut tip_mm, 0.5), pct(&mut tip_mm, 0.95)];
+    e.tip_px = [pct(&mut tip_px, 0.5), pct(&mut tip_px, 0.95)];
+    e.handtip_mm = [pct(&mut ht_mm, 0.5), pct(&mut ht_mm, 0.95)];
+    e.handtip_px = [pct(&mut ht_px, 0.5), pct(&mut ht_px, 0.95)];
+    e.false_tip_rate = extra as f64 / detected_tips.max(1) as f64;
+    e.ms_per_hand = t_total / hands.max(1) as f64;
+    e
+}
+
+fn clone_scene(s: &Scene) -> Scene {
+    let mut c = Scene::from_toml(&s.source_toml, &s.path).expect("a loaded scene reloads");
+    c.set_seed(s.seed());
+    c
+}
+
+fn dist3(a: [f64; 3], b: [f64; 3]) -> f64 {
+    ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
+}
+
+/// The report as text.
+pub fn report(e: &HandEval) -> String {
+    let names = ["fist", "point", "pistol", "rock", "open", "none"];
+    let mut s = format!(
+        "gesture confusion (rows: truth, columns: debounced output), {} raised-hand frames\n{:>8}",
+        e.frames, ""
+    );
+    for n in names {
+        s += &format!("{n:>8}");
+    }
+    s += "\n";
+    for (r, row) in e.confusion.iter().enumerate() {
+        s += &format!("{:>8}", names[r]);
+        for c in row {
+            s += &format!("{c:>8}");
+        }
+        s += "\n";
+    }
+    s += &format!(
+        "\ngesture accuracy, debounced: {:.1} % (raw per frame {:.1} %)\n\
+         pointing fingertip 3D error: median {:.1} mm, p95 {:.1} mm ({:.1} / {:.1} px) over {} frames\n\
+         skeleton HandTip joint:      median {:.1} mm, p95 {:.1} mm ({:.1} / {:.1} px)\n\
+         false-tip rate: {:.1} %   detection time: {:.3} ms per hand\n",
+        100.0 * e.accuracy,
+        100.0 * e.raw_accuracy,
+        e.tip_mm[0],
+        e.tip_mm[1],
+        e.tip_px[0],
+        e.tip_px[1],
+        e.pointing_frames,
+        e.handtip_mm[0],
+        e.handtip_mm[1],
+        e.handtip_px[0],
+        e.handtip_px[1],
+        100.0 * e.false_tip_rate,
+        e.ms_per_hand
+    );
+    s
+}

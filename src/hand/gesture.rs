@@ -1,0 +1,85 @@
+//! Gestures from finger counts (the paper's §3: fist 0, point 1, pistol 2, rock 3, open 4–6)
+//! and the debouncer that publishes a gesture only after M agreeing frames.
+
+pub use crate::scene::Gesture;
+
+/// Gesture of a finger count: 0 fist, 1 point, 2 pistol, 3 rock, 4–6 open, more: none.
+pub fn from_count(n: usize) -> Option<Gesture> {
+    match n {
+        0 => Some(Gesture::Fist),
+        1 => Some(Gesture::Point),
+        2 => Some(Gesture::Pistol),
+        3 => Some(Gesture::Rock),
+        4..=6 => Some(Gesture::Open),
+        _ => None,
+    }
+}
+
+/// Frames a new raw gesture must repeat before it is published (5 frames = 1/6 s at the Kinect's
+/// 30 fps; the paper debounces over consecutive frames, §3).
+pub const DEBOUNCE_FRAMES: usize = 5;
+
+/// Publishes a gesture once `m` consecutive frames agree; keeps it (hysteresis) until another
+/// gesture has been seen `m` times in a row. A frame without a detection counts against the
+/// candidate but does not clear the published gesture until `m` such frames.
+#[derive(Clone, Debug)]
+pub struct Debouncer {
+    m: usize,
+    candidate: Option<Gesture>,
+    run: usize,
+    published: Option<Gesture>,
+}
+
+impl Debouncer {
+    pub fn new(m: usize) -> Self {
+        Debouncer {
+            m: m.max(1),
+            candidate: None,
+            run: 0,
+            published: None,
+        }
+    }
+
+    /// Feeds one frame's raw gesture (`None`: no hand); returns the published gesture.
+    pub fn push(&mut self, raw: Option<Gesture>) -> Option<Gesture> {
+        if raw == self.candidate {
+            self.run += 1;
+        } else {
+            self.candidate = raw;
+            self.run = 1;
+        }
+        if self.run >= self.m {
+            self.published = self.candidate;
+        }
+        self.published
+    }
+
+    /// The published gesture.
+    pub fn current(&self) -> Option<Gesture> {
+        self.published
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn publishes_after_m_frames_and_holds_through_glitches() {
+        let mut d = Debouncer::new(3);
+        let (p, f) = (Some(Gesture::Point), Some(Gesture::Fist));
+        assert_eq!(d.push(p), None);
+        assert_eq!(d.push(p), None);
+        assert_eq!(d.push(p), p);
+        assert_eq!(d.push(f), p, "one glitch frame does not switch");
+        assert_eq!(d.push(p), p);
+        assert_eq!(d.push(f), p);
+        assert_eq!(d.push(f), p);
+        assert_eq!(d.push(f), f);
+        assert_eq!(d.push(None), f);
+        assert_eq!(d.push(None), f);
+        assert_eq!(d.push(None), None);
+        assert_eq!(from_count(5), Some(Gesture::Open));
+        assert_eq!(from_count(7), None);
+    }
+}

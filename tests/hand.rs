@@ -1,0 +1,260 @@
+//! The hand detector: the Voronoi palm against a brute-force inscribed circle, gestures on
+//! rendered frames near and far, the skeleton-free mode on the real RealSense SR305 captures, and
+//! bad input (hand at the border, half invalid, joint outside the image, no hand).
+
+use pointpath::frame::{Frame, Intrinsics, Joint, TrackingState};
+use pointpath::hand::contour::{outer_contour, Mask};
+use pointpath::hand::gesture::Gesture;
+use pointpath::hand::palm::{inscribed_circle_brute, largest_empty_circle};
+use pointpath::hand::{detect, HandParams, HandSource};
+use pointpath::io::{Input, InputOptions};
+use pointpath::rng::Rng;
+use pointpath::scene::Scene;
+use std::collections::HashMap;
+
+#[test]
+fn voronoi_palm_matches_brute_force_inscribed_circle_on_random_shapes() {
+    for seed in 0..60u64 {
+        let mut r = Rng::new(&[seed, 3]);
+        let (w, h) = (80usize, 70usize);
+        // A union of random discs and a random rotated bar: blobby, with protrusions.
+        let mut mask = vec![false; w * h];
+        let discs = 1 + (r.uniform() * 4.0) as usize;
+        let mut cs = Vec::new();
+        for _ in 0..discs {
+            cs.push((
+                15.0 + r.uniform() * 50.0,
+                15.0 + r.uniform() * 40.0,
+                4.0 + r.uniform() * 12.0,
+            ));
+        }
+        let (ang, bx, by) = (
+            r.uniform() * 3.14,
+            20.0 + r.uniform() * 40.0,
+            20.0 + r.uniform() * 30.0,
+        );
+        for y in 0..h {
+            for x in 0..w {
+                let (fx, fy) = (x as f64, y as f64);
+                let in_disc = cs
+                    .iter()
+                    .any(|&(cx, cy, rr)| (fx - cx).powi(2) + (fy - cy).powi(2) <= rr * rr);
+                let (u, v) = (
+                    (fx - bx) * ang.cos() + (fy - by) * ang.sin(),
+                    -(fx - bx) * ang.sin() + (fy - by) * ang.cos(),
+                );
+                let in_bar = u.abs() < 20.0 && v.abs() < 2.5;
+                mask[y * w + x] = (in_disc || in_bar) && x > 0 && y > 0 && x < w - 1 && y < h - 1;
+            }
+        }
+        // Keep the component the contour follows (the first in raster order).
+        let c = outer_contour(&Mask { w, h, px: &mask });
+        if c.len() < 12 {
+            continue;
+        }
+        let comp = component_of(&mask, w, h, c[0]);
+        let inside = |x: f64, y: f64| {
+            let (xi, yi) = (x.round() as i64, y.round() as i64);
+            xi >= 0
+                && yi >= 0
+                && (xi as usize) < w
+                && (yi as usize) < h
+                && comp[yi as usize * w + xi as usize]
+        };
+        let lec = largest_empty_circle(&c, inside).unwrap();
+        let brute = inscribed_circle_brute(&comp, w, &c).unwrap();
+        // The brute force samples pixel centres, the Voronoi vertex is exact: it is at least as
+        // large, and at most half a pixel diagonal larger.
+        assert!(
+            lec.r + 1e-9 >= brute.r,
+            "seed {seed}: voronoi {lec:?} < brute {brute:?}"
+        );
+        assert!(
+            lec.r <= brute.r + 0.75,
+            "seed {seed}: voronoi {lec:?} ≫ brute {brute:?}"
+        );
+        assert!(inside(lec.cx, lec.cy));
+    }
+}
+
+fn component_of(mask: &[bool], w: usize, h: usize, s: (i32, i32)) -> Vec<bool> {
+    let mut out = vec![false; w * h];
+    let mut st = vec![(s.0 as usize, s.1 as usize)];
+    out[s.1 as usize * w + s.0 as usize] = true;
+    while let Some((x, y)) = st.pop() {
+        for (dx, dy) in [
+            (-1i64, -1i64),
+            (0, -1),
+            (1, -1),
+            (-1, 0),
+            (1, 0),
+            (-1, 1),
+            (0, 1),
+            (1, 1),
+        ] {
+            let (xx, yy) = (x as i64 + dx, y as i64 + dy);
+            if xx < 0 || yy < 0 || xx as usize >= w || yy as usize >= h {
+                continue;
+            }
+            let i = yy as usize * w + xx as usize;
+            if mask[i] && !out[i] {
+                out[i] = true;
+                st.push((xx as usize, yy as usize));
+            }
+        }
+    }
+    out
+}
+
+/// Majority raw gesture of the right hand over 11 frames around the middle of the gestures
+/// scene's pose slot `slot` (each pose is held from 0.3 s to 1.0 s of its 1.2 s slot).
+fn majority(scene: &mut Scene, slot: usize) -> (Option<Gesture>, String, f64) {
+    let mid = (30.0 * (slot as f64 * 1.2 + 0.65)) as usize;
+    let mut votes: HashMap<Option<Gesture>, usize> = HashMap::new();
+    let mut truth = (String::new(), 0.0);
+    for i in mid - 5..=mid + 5 {
+        let rf = scene.render(i);
+        let th = rf.truth.hands.iter().find(|h| h.side == "right").unwrap();
+        truth = (th.gesture.clone(), th.palm[2]);
+        let d = detect(&rf.frame, &scene.intrinsics, &HandParams::default());
+        *votes
+            .entry(
+                d.iter()
+                    .find(|d| d.source == HandSource::Right)
+                    .and_then(|d| d.raw),
+            )
+            .or_default() += 1;
+    }
+    let best = votes.into_iter().max_by_key(|&(_, n)| n).unwrap().0;
+    (best, truth.0, truth.1)
+}
+
+#[test]
+fn gestures_on_rendered_frames_near_and_far() {
+    let mut s = Scene::builtin("gestures").unwrap();
+    // Near (0.8 m): fist, point, pistol, open; rock at 1.4 m (its 0.8 m pose turns the thumb
+    // toward the camera, where no silhouette method can see it). Far (1.7 m): all five.
+    for slot in [0usize, 1, 2, 4, 13, 15, 16, 17, 18, 19] {
+        let (got, want, z) = majority(&mut s, slot);
+        assert_eq!(
+            got.map(|g| g.name().to_string()),
+            Some(want.clone()),
+            "slot {slot} at {z:.2} m"
+        );
+    }
+}
+
+#[test]
+fn skeleton_free_mode_finds_the_open_palm_in_real_sr305_frames() {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../shared/data/real/sr305_open_palm");
+    let input = Input::open(
+        &dir,
+        InputOptions {
+            intrinsics: Some([476.007, 476.007, 313.683, 242.755]),
+            depth_unit_mm: Some(0.125),
+        },
+    )
+    .unwrap();
+    let k = input.require_intrinsics().unwrap();
+    let mut five = 0;
+    let mut open = 0;
+    for i in 0..input.len() {
+        let f = input.load(i).unwrap();
+        assert!(f.bodies.is_empty());
+        for d in detect(&f, &k, &HandParams::default()) {
+            assert_eq!(d.source, HandSource::Blob);
+            if d.raw == Some(Gesture::Open) {
+                open += 1;
+            }
+            if d.tips.len() == 5 {
+                five += 1;
+                // Fingertips lie on the hand: 0.3–0.9 m away, spread around the palm.
+                for t in &d.tips {
+                    assert!(t.p[2] > 0.3 && t.p[2] < 0.9, "tip depth {}", t.p[2]);
+                }
+            }
+        }
+    }
+    // When this was written: 7 of the 8 frames read as an open hand, 5 with exactly five tips.
+    assert!(open >= 6, "open hand in {open} of 8 frames");
+    assert!(five >= 5, "five fingertips in {five} of 8 frames");
+}
+
+fn with_hand_joint(f: &mut Frame, p: [f64; 3]) {
+    let b = f.bodies.first_mut().unwrap();
+    b.joints.insert(
+        "HandRight".into(),
+        Joint {
+            p,
+            state: TrackingState::Tracked,
+        },
+    );
+}
+
+#[test]
+fn bad_input_gives_no_detection_and_no_panic() {
+    let mut s = Scene::builtin("gestures").unwrap();
+    let k = s.intrinsics;
+    let p = HandParams::default();
+    let rf = s.render(55);
+    // Joint outside the image.
+    let mut f = rf.frame.clone();
+    with_hand_joint(&mut f, [5.0, 0.0, 1.0]);
+    assert!(detect(&f, &k, &p)
+        .iter()
+        .all(|d| d.source != HandSource::Right));
+    // Joint behind the camera, NaN-free but absurd.
+    with_hand_joint(&mut f, [0.0, 0.0, -1.0]);
+    assert!(detect(&f, &k, &p)
+        .iter()
+        .all(|d| d.source != HandSource::Right));
+    // No hand at all: all-zero depth.
+    let mut z = rf.frame.clone();
+    z.depth.iter_mut().for_each(|d| *d = 0);
+    assert!(detect(&z, &k, &p).is_empty());
+    z.bodies.clear();
+    assert!(detect(&z, &k, &p).is_empty());
+    // Hand half invalid: the lower half of the image around the hand zeroed.
+    let mut half = rf.frame.clone();
+    let hand = rf.truth.hands.iter().find(|h| h.side == "right").unwrap();
+    let (hu, hv) = (hand.tip_px[0] as usize, hand.tip_px[1] as usize);
+    for v in hv..(hv + 80).min(k.height as usize) {
+        for u in hu.saturating_sub(80)..(hu + 80).min(k.width as usize) {
+            half.depth[v * k.width as usize + u] = 0;
+        }
+    }
+    let _ = detect(&half, &k, &p);
+    // A hand at the image border: a blob in the corner, no skeleton.
+    let (w, h) = (64u32, 48u32);
+    let kk = Intrinsics {
+        width: w,
+        height: h,
+        fx: 60.0,
+        fy: 60.0,
+        cx: 32.0,
+        cy: 24.0,
+    };
+    let depth: Vec<u16> = (0..w * h)
+        .map(|i| if i % w < 10 && i / w < 12 { 600 } else { 0 })
+        .collect();
+    let corner = Frame {
+        index: 0,
+        t_ms: 0.0,
+        width: w,
+        height: h,
+        depth,
+        bodies: Vec::new(),
+    };
+    let _ = detect(&corner, &kk, &p);
+    // Wrong-size frame.
+    let bad = Frame {
+        index: 0,
+        t_ms: 0.0,
+        width: 3,
+        height: 3,
+        depth: vec![1; 9],
+        bodies: Vec::new(),
+    };
+    assert!(detect(&bad, &k, &p).is_empty());
+}
