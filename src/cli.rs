@@ -21,6 +21,12 @@ pub enum CliError {
     Preprocess(#[from] crate::cpu::preprocess::PreprocessError),
     #[error(transparent)]
     Edge(#[from] crate::edge::EdgeError),
+    #[error(transparent)]
+    Calib(#[from] crate::robot::CalibError),
+    #[error(transparent)]
+    Send(#[from] crate::robot::send::SendError),
+    #[error("tool orientation: {0}")]
+    Pose(#[from] crate::robot::pose::PoseError),
 }
 
 /// Opens a scene by path, or by built-in name (`cardboard_box`, …) when no such file exists.
@@ -781,4 +787,102 @@ pub fn hand(
         return Ok(format!("wrote {} frames to {}\n", input.len(), p.display()));
     }
     Ok(text)
+}
+
+/// `pointpath calibrate`: the Kabsch fit and its residual; the transform JSON when asked.
+pub fn calibrate(pairs: &Path, out: Option<&Path>) -> Result<String, CliError> {
+    let (cam, base) = crate::robot::calib::read_pairs(pairs)?;
+    let (t, rms) = crate::robot::calib::solve(&cam, &base)?;
+    let json = t.to_json();
+    let mut s = format!(
+        "{} point pairs, RMS residual {:.2} mm\n",
+        cam.len(),
+        rms * 1000.0
+    );
+    match out {
+        Some(p) => {
+            io::write_atomic(p, json.as_bytes())?;
+            s += &format!("wrote {}\n", p.display());
+        }
+        None => s += &(json + "\n"),
+    }
+    Ok(s)
+}
+
+/// `pointpath program`: an edge JSON → a robot program in the base frame (and to a UR robot).
+pub fn program(
+    edge: &Path,
+    calib: Option<&Path>,
+    format: crate::robot::writers::Format,
+    offset: f64,
+    speed: f64,
+    out: Option<&Path>,
+    send_ur: Option<&str>,
+) -> Result<String, CliError> {
+    let text = std::fs::read_to_string(edge).map_err(|e| io::IoError::Os {
+        path: edge.to_path_buf(),
+        source: e,
+    })?;
+    let v: serde_json::Value = serde_json::from_str(&text)
+        .map_err(|e| CliError::Usage(format!("{}: not an edge JSON: {e}", edge.display())))?;
+    let get3 = |x: &serde_json::Value, what: &str| -> Result<[f64; 3], CliError> {
+        let a = x.as_array().filter(|a| a.len() == 3).ok_or_else(|| {
+            CliError::Usage(format!("{}: '{what}' is not [x, y, z]", edge.display()))
+        })?;
+        let mut o = [0.0; 3];
+        for (k, e) in a.iter().enumerate() {
+            o[k] = e.as_f64().filter(|f| f.is_finite()).ok_or_else(|| {
+                CliError::Usage(format!("{}: '{what}' has a non-number", edge.display()))
+            })?;
+        }
+        Ok(o)
+    };
+    let planes = v["planes"]
+        .as_array()
+        .filter(|p| p.len() == 2)
+        .ok_or_else(|| CliError::Usage(format!("{}: needs two 'planes'", edge.display())))?;
+    let (n1, n2) = (
+        get3(&planes[0]["normal"], "planes[0].normal")?,
+        get3(&planes[1]["normal"], "planes[1].normal")?,
+    );
+    let (start, end) = (get3(&v["start"], "start")?, get3(&v["end"], "end")?);
+    if !(offset >= 0.0 && offset < 1.0 && speed > 0.0 && speed <= 1.0) {
+        return Err(CliError::Usage(
+            "--offset must be 0–1 m and --speed 0–1 m/s".into(),
+        ));
+    }
+    let t = match calib {
+        Some(p) => crate::robot::Transform::load(p)?,
+        None => crate::robot::Transform::identity(),
+    };
+    let path = crate::robot::pose::fillet_path(
+        t.rotate(n1),
+        t.rotate(n2),
+        t.apply(start),
+        t.apply(end),
+        offset,
+        speed,
+        0.25,
+    )?;
+    let extra = serde_json::json!({"camera": {"start": start, "end": end, "planes": v["planes"].clone()}, "calibrated": calib.is_some()});
+    let prog = crate::robot::writers::write(format, &path, extra);
+    let mut s = String::new();
+    if let Some(host) = send_ur {
+        if format != crate::robot::writers::Format::Urscript {
+            return Err(CliError::Usage(
+                "--send-ur sends URScript: use --format urscript".into(),
+            ));
+        }
+        crate::robot::send::send_ur(host, &prog, std::time::Duration::from_secs(3))?;
+        s += &format!("sent {} bytes of URScript to {host}\n", prog.len());
+    }
+    match out {
+        Some(p) => {
+            io::write_atomic(p, prog.as_bytes())?;
+            s += &format!("wrote {}\n", p.display());
+        }
+        None if send_ur.is_none() => s += &prog,
+        None => {}
+    }
+    Ok(s)
 }

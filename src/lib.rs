@@ -11,6 +11,7 @@ pub mod io;
 pub mod params;
 pub mod plane;
 pub mod rng;
+pub mod robot;
 pub mod scene;
 pub mod viz;
 

@@ -109,6 +109,34 @@ enum Cmd {
         #[arg(long, value_enum, default_value = "auto")]
         backend: Backend,
     },
+    /// Solve the camera → robot-base transform from point pairs (CSV: cam x,y,z, base x,y,z).
+    Calibrate {
+        pairs: PathBuf,
+        /// Write the transform as a calibration JSON ({"matrix": [...]}) here.
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
+    /// Turn an edge JSON (from `pointpath edge --json`) into a robot program.
+    Program {
+        edge: PathBuf,
+        /// Camera → base calibration (JSON or TOML: 4×4 "matrix", or "translation" + "quaternion").
+        #[arg(long)]
+        calib: Option<PathBuf>,
+        #[arg(long, value_enum, default_value = "urscript")]
+        format: pointpath::robot::writers::Format,
+        /// Approach/retreat distance back along the tool axis, metres.
+        #[arg(long, default_value_t = 0.05)]
+        offset: f64,
+        /// Process speed along the edge, m/s.
+        #[arg(long, default_value_t = 0.05)]
+        speed: f64,
+        /// Write the program here (default: print it).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Stream the URScript program to a UR controller (HOST[:PORT], port 30002 by default).
+        #[arg(long)]
+        send_ur: Option<String>,
+    },
     /// Evaluations against rendered truth.
     Eval {
         #[command(subcommand)]
@@ -271,6 +299,31 @@ fn run() -> Result<(), CliError> {
                 }
                 None => println!("{text}"),
             }
+        }
+        Cmd::Calibrate { pairs, out } => {
+            print!("{}", cli::calibrate(&pairs, out.as_deref())?);
+        }
+        Cmd::Program {
+            edge,
+            calib,
+            format,
+            offset,
+            speed,
+            out,
+            send_ur,
+        } => {
+            print!(
+                "{}",
+                cli::program(
+                    &edge,
+                    calib.as_deref(),
+                    format,
+                    offset,
+                    speed,
+                    out.as_deref(),
+                    send_ur.as_deref()
+                )?
+            );
         }
         Cmd::Hand {
             input,
