@@ -27,6 +27,8 @@ pub enum CliError {
     Send(#[from] crate::robot::send::SendError),
     #[error("tool orientation: {0}")]
     Pose(#[from] crate::robot::pose::PoseError),
+    #[error(transparent)]
+    Teach(#[from] crate::teach::run::TeachError),
 }
 
 /// Opens a scene by path, or by built-in name (`cardboard_box`, …) when no such file exists.
@@ -276,6 +278,7 @@ pub fn bench(
     let mut rows = bench::preprocess_rows(ctx.as_ref(), &sizes, iters)?;
     rows.extend(bench::grow_rows(ctx.as_ref(), iters).map_err(CliError::Usage)?);
     rows.extend(bench::hand_row(iters));
+    rows.extend(bench::teach_row(ctx.as_ref()));
     rows.extend(bench::render_row(iters.min(20)));
     bar.finish_and_clear();
     out += &bench::table(&rows);
@@ -885,4 +888,202 @@ pub fn program(
         None => {}
     }
     Ok(s)
+}
+
+/// Options of `pointpath teach`.
+#[derive(Clone, Debug)]
+pub struct TeachCli {
+    pub input: Option<String>,
+    pub out: std::path::PathBuf,
+    pub json: Option<std::path::PathBuf>,
+    pub backend: crate::gpu::Backend,
+    pub calib: Option<std::path::PathBuf>,
+    pub send_ur: Option<String>,
+    pub seed: Option<u64>,
+    pub progress: bool,
+}
+
+/// Runs the teach loop over an input; returns the result, the truth (if any) and frames/s.
+pub fn teach_run(
+    o: &TeachCli,
+) -> Result<
+    (
+        crate::teach::run::TeachResult,
+        Option<crate::io::session::Truth>,
+        crate::frame::Intrinsics,
+        String,
+        Vec<String>,
+    ),
+    CliError,
+> {
+    use crate::teach::run::{TeachOptions, Teacher};
+    let ctx = crate::gpu::select(o.backend)?;
+    let mut opts = TeachOptions::default();
+    if let Some(p) = &o.calib {
+        opts.calib = crate::robot::Transform::load(p)?;
+    }
+    let spec = o.input.clone().unwrap_or_else(|| "cardboard_box".into());
+    let p = Path::new(&spec);
+    let is_session = p.is_dir() && p.join("session.json").exists();
+    let mut sent = Vec::new();
+    let mut send = |t: &Teacher, sent_once: &mut bool| -> Result<(), CliError> {
+        if let (Some(host), Some(path), false) = (&o.send_ur, t.path(), *sent_once) {
+            if !t.paused() {
+                let prog = crate::robot::writers::urscript(path);
+                crate::robot::send::send_ur(host, &prog, std::time::Duration::from_secs(3))?;
+                sent.push(format!(
+                    "sent the URScript program ({} bytes) to {host}",
+                    prog.len()
+                ));
+                *sent_once = true;
+            }
+        }
+        Ok(())
+    };
+    let mut sent_once = false;
+    if is_session {
+        let input = Input::open(p, InputOptions::default())?;
+        let k = input.require_intrinsics()?;
+        let truth = input.session().map(|s| s.truth()).transpose()?.flatten();
+        let mut t = Teacher::new(k, opts, ctx.clone())?;
+        let bar = progress(input.len() as u64, o.progress, "teaching");
+        for i in 0..input.len() {
+            t.push(&input.load(i)?)?;
+            send(&t, &mut sent_once)?;
+            bar.inc(1);
+        }
+        bar.finish_and_clear();
+        Ok((t.finish(), truth, k, spec, sent))
+    } else {
+        let mut scene = open_scene(&spec)?;
+        if let Some(s) = o.seed {
+            scene.set_seed(s);
+        }
+        let k = scene.intrinsics;
+        let truth = scene.truth_header();
+        let mut t = Teacher::new(k, opts, ctx.clone())?;
+        let n = scene.frame_count();
+        let bar = progress(n as u64, o.progress, "teaching");
+        for i in 0..n {
+            t.push(&scene.render(i).frame)?;
+            send(&t, &mut sent_once)?;
+            bar.inc(1);
+        }
+        bar.finish_and_clear();
+        let truth = (!truth.planes.is_empty()).then_some(truth);
+        Ok((t.finish(), truth, k, scene.cfg.name.clone(), sent))
+    }
+}
+
+/// `pointpath teach`: the main job.
+pub fn teach(o: &TeachCli) -> Result<String, CliError> {
+    use crate::edge::Method;
+    let (r, truth, k, name, sent) = teach_run(o)?;
+    let mut s = format!(
+        "pointpath teach: {name} — {} frames, {:.1} frames/s in the teach loop\n\nevents:\n",
+        r.frames,
+        r.frames as f64 / r.loop_s.max(1e-9)
+    );
+    for e in &r.events {
+        let _ = writeln!(
+            s,
+            "  {:>8.1} ms  {:<12} {}",
+            e.t_ms,
+            e.kind,
+            if e.detail.is_null() {
+                String::new()
+            } else {
+                e.detail.to_string()
+            }
+        );
+    }
+    std::fs::create_dir_all(&o.out).map_err(|e| io::IoError::Os {
+        path: o.out.clone(),
+        source: e,
+    })?;
+    let mut doc = serde_json::json!({"scene": name, "events": r.events, "planes": r.planes, "frames": r.frames});
+    match (&r.edge, &r.path) {
+        (Some(e), Some(path)) => {
+            let seg = e.segment(Method::Accurate);
+            let _ = writeln!(
+                s,
+                "\nedge ({:.1}° between the planes, {} edge points)",
+                e.angle_deg,
+                e.edge_points.len()
+            );
+            let _ = writeln!(
+                s,
+                "  camera frame: start {:?} end {:?} (m)",
+                round3(seg.start),
+                round3(seg.end)
+            );
+            let _ = writeln!(
+                s,
+                "  robot frame:  start {:?} end {:?} (m), quaternion {:?}",
+                round3(path.start.position),
+                round3(path.end.position),
+                path.start.quaternion.map(|q| (q * 1e4).round() / 1e4)
+            );
+            doc["edge"] = edge_json(e, Method::Accurate);
+            doc["path"] = serde_json::json!({"camera": {"start": seg.start, "end": seg.end}, "robot": {"start": path.start, "end": path.end, "approach": path.approach, "retreat": path.retreat}});
+            for f in [
+                crate::robot::writers::Format::Urscript,
+                crate::robot::writers::Format::Krl,
+                crate::robot::writers::Format::Rapid,
+                crate::robot::writers::Format::Json,
+            ] {
+                let prog = crate::robot::writers::write(
+                    f,
+                    path,
+                    serde_json::json!({"camera": {"start": seg.start, "end": seg.end}, "angle_deg": e.angle_deg}),
+                );
+                io::write_atomic(
+                    &o.out.join(format!("path.{}", f.extension())),
+                    prog.as_bytes(),
+                )?;
+            }
+            if let Some(nf) = &r.normal_frame {
+                let regions = [r.planes[0].region.clone(), r.planes[1].region.clone()];
+                let seeds = [
+                    (r.planes[0].seed[0], r.planes[0].seed[1]),
+                    (r.planes[1].seed[0], r.planes[1].seed[1]),
+                ];
+                let c = edge_overlay(nf, &regions, Some(e), Method::Accurate, seeds);
+                io::png::write_rgb(&o.out.join("teach_overlay.png"), k.width, k.height, &c.rgb)?;
+            }
+            let _ = writeln!(
+                s,
+                "  wrote path.script, path.src, path.mod, path.json and teach_overlay.png to {}",
+                o.out.display()
+            );
+            if let Some(t) = &truth {
+                let err = crate::eval::corners::corner_errors(seg.start, seg.end, t);
+                let _ = writeln!(
+                    s,
+                    "  corner error against truth: start {:.2} mm, end {:.2} mm",
+                    err[0], err[1]
+                );
+                doc["truth_error_mm"] = serde_json::json!({"start": err[0], "end": err[1]});
+            }
+        }
+        _ => {
+            let _ = writeln!(s, "\nno path: {} plane(s) saved", r.planes.len());
+        }
+    }
+    if !r.jog.is_empty() {
+        doc["jog"] = serde_json::to_value(&r.jog).unwrap_or_default();
+    }
+    for line in sent {
+        let _ = writeln!(s, "  {line}");
+    }
+    if let Some(p) = &o.json {
+        let text =
+            serde_json::to_string_pretty(&doc).map_err(|e| CliError::Usage(e.to_string()))?;
+        io::write_atomic(p, text.as_bytes())?;
+    }
+    Ok(s)
+}
+
+fn round3(p: [f64; 3]) -> [f64; 3] {
+    p.map(|v| (v * 1000.0).round() / 1000.0)
 }

@@ -13,6 +13,7 @@ pub mod plane;
 pub mod rng;
 pub mod robot;
 pub mod scene;
+pub mod teach;
 pub mod viz;
 
 pub use frame::{Body, Frame, Intrinsics, Joint, TrackingState};

@@ -33,6 +33,29 @@ struct InputArgs {
 
 #[derive(Subcommand)]
 enum Cmd {
+    /// The main job: teach a path by pointing. INPUT is a session directory or a scene file/name;
+    /// none runs the built-in cardboard_box scene end to end.
+    Teach {
+        input: Option<String>,
+        /// Where the robot programs and pictures go.
+        #[arg(long, default_value = "out/teach")]
+        out: PathBuf,
+        /// Also write the whole result as one JSON document here.
+        #[arg(long)]
+        json: Option<PathBuf>,
+        #[arg(long, value_enum, default_value = "auto")]
+        backend: Backend,
+        /// Camera → base calibration (JSON or TOML).
+        #[arg(long)]
+        calib: Option<PathBuf>,
+        /// Stream the URScript program to a UR controller when the path is made (never while
+        /// paused).
+        #[arg(long)]
+        send_ur: Option<String>,
+        /// Noise seed for a scene input.
+        #[arg(long)]
+        seed: Option<u64>,
+    },
     /// Render a scene file (or built-in scene name) into a session directory with ground truth.
     Render {
         scene: String,
@@ -299,6 +322,27 @@ fn run() -> Result<(), CliError> {
                 }
                 None => println!("{text}"),
             }
+        }
+        Cmd::Teach {
+            input,
+            out,
+            json,
+            backend,
+            calib,
+            send_ur,
+            seed,
+        } => {
+            let opts = cli::TeachCli {
+                input,
+                out,
+                json,
+                backend,
+                calib,
+                send_ur,
+                seed,
+                progress: tty,
+            };
+            print!("{}", cli::teach(&opts)?);
         }
         Cmd::Calibrate { pairs, out } => {
             print!("{}", cli::calibrate(&pairs, out.as_deref())?);

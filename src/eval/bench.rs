@@ -309,6 +309,37 @@ pub fn hand_row(iters: usize) -> Option<Row> {
     })
 }
 
+/// The whole teach loop (hand detection, state machine, normal frame and planes when they are
+/// made, edge) over the cardboard_box teach-in, pre-rendered: frames per second, CPU and GPU.
+pub fn teach_row(gpu: Option<&Arc<GpuContext>>) -> Option<Row> {
+    let mut s = Scene::builtin("cardboard_box").ok()?;
+    let k = s.intrinsics;
+    let frames: Vec<crate::frame::Frame> =
+        (0..s.frame_count()).map(|i| s.render(i).frame).collect();
+    let fps = |ctx: Option<Arc<GpuContext>>| -> Option<f64> {
+        let mut t = crate::teach::run::Teacher::new(k, Default::default(), ctx).ok()?;
+        let t0 = Instant::now();
+        for f in &frames {
+            t.push(f).ok()?;
+        }
+        Some(frames.len() as f64 / t0.elapsed().as_secs_f64())
+    };
+    let cpu = fps(None)?;
+    let g = gpu.and_then(|c| fps(Some(c.clone())));
+    // Reported as ms per frame; the stage name carries the frames per second.
+    Some(Row {
+        stage: format!(
+            "teach loop: {:.0} fps cpu, {} fps gpu",
+            cpu,
+            g.map(|x| format!("{x:.0}")).unwrap_or_else(|| "—".into())
+        ),
+        size: "512×424".into(),
+        cpu_ms: Some(1000.0 / cpu),
+        gpu_ms: g.map(|x| 1000.0 / x),
+        kernel_ms: None,
+    })
+}
+
 /// Scene rendering time per frame (CPU only).
 pub fn render_row(iters: usize) -> Option<Row> {
     let mut s = Scene::builtin("cardboard_box").ok()?;

@@ -38,6 +38,8 @@ pub struct HandParams {
     pub finger_radius_m: f64,
     /// Frames a gesture must repeat before it is published.
     pub debounce: usize,
+    /// With a background depth: how far in front of it a pixel must be to be foreground, m.
+    pub bg_margin_m: f64,
 }
 
 impl Default for HandParams {
@@ -54,6 +56,7 @@ impl Default for HandParams {
             roi_frac: 1.5,
             finger_radius_m: 0.008,
             debounce: gesture::DEBOUNCE_FRAMES,
+            bg_margin_m: 0.015,
         }
     }
 }
@@ -114,6 +117,19 @@ struct Roi {
 /// Detects the hands of one frame: the skeleton's hands when a body is tracked, else the nearest
 /// compact blob. Returns no detection (never an error) for a hand that is not there.
 pub fn detect(frame: &Frame, k: &Intrinsics, p: &HandParams) -> Vec<HandDetection> {
+    detect_bg(frame, k, p, None)
+}
+
+/// As [`detect`], with a background depth (mm, the scene without the operator's hands, e.g. the
+/// normal frame): only pixels at least `bg_margin_m` in front of it are foreground, which keeps
+/// a hand apart from the surface it points at closely.
+pub fn detect_bg(
+    frame: &Frame,
+    k: &Intrinsics,
+    p: &HandParams,
+    bg: Option<&[u16]>,
+) -> Vec<HandDetection> {
+    let bg = bg.filter(|b| b.len() == k.len());
     if frame.depth.len() != k.len() {
         return Vec::new();
     }
@@ -125,14 +141,14 @@ pub fn detect(frame: &Frame, k: &Intrinsics, p: &HandParams) -> Vec<HandDetectio
             (HandSource::Right, "HandRight", ["ElbowRight", "WristRight"]),
             (HandSource::Left, "HandLeft", ["ElbowLeft", "WristLeft"]),
         ] {
-            if let Some(d) = detect_at_joint(frame, k, p, b, side, hand, wrist) {
+            if let Some(d) = detect_at_joint(frame, k, p, b, side, hand, wrist, bg) {
                 out.push(d);
             }
             from_skeleton |= b.tracked(hand).is_some();
         }
     }
     if !from_skeleton {
-        out.extend(detect_blob(frame, k, p));
+        out.extend(detect_blob(frame, k, p, bg));
     }
     out
 }
@@ -148,6 +164,7 @@ fn joint_px(b: &Body, name: &str, k: &Intrinsics) -> Option<([f64; 2], f64)> {
 /// `arm`: the joints that give the direction toward the hand, in order of preference. The paper
 /// uses wrist → hand; the skeleton's wrist and hand joints are only centimetres apart and jitter
 /// by centimetres, so the forearm (elbow → detected palm centre) is tried first.
+#[allow(clippy::too_many_arguments)]
 fn detect_at_joint(
     frame: &Frame,
     k: &Intrinsics,
@@ -156,6 +173,7 @@ fn detect_at_joint(
     side: HandSource,
     hand: &str,
     arm: [&str; 2],
+    bg: Option<&[u16]>,
 ) -> Option<HandDetection> {
     let (hp, hz) = joint_px(b, hand, k)?;
     let (w, h) = (k.width as i64, k.height as i64);
@@ -188,8 +206,9 @@ fn detect_at_joint(
         w: ((hu + half).min(w - 1) - (hu - half).max(0) + 1) as usize,
         h: ((hv + half).min(h - 1) - (hv - half).max(0) + 1) as usize,
     };
-    let band = |d: u16| {
-        d > 0 && {
+    let margin = (p.bg_margin_m * 1000.0) as i32;
+    let band = |i: usize, d: u16| {
+        d > 0 && bg.is_none_or(|b| b[i] == 0 || (d as i32) < b[i] as i32 - margin) && {
             let z = d as f64 / 1000.0;
             z >= zh - p.band_front_m && z <= zh + p.band_back_m
         }
@@ -219,12 +238,15 @@ fn band_component(
     frame: &Frame,
     k: &Intrinsics,
     roi: &Roi,
-    band: impl Fn(u16) -> bool,
+    band: impl Fn(usize, u16) -> bool,
     near: (usize, usize),
     search: usize,
 ) -> Option<Vec<bool>> {
     let w = k.width as usize;
-    let inb = |x: usize, y: usize| band(frame.depth[(roi.y0 + y) * w + roi.x0 + x]);
+    let inb = |x: usize, y: usize| {
+        let i = (roi.y0 + y) * w + roi.x0 + x;
+        band(i, frame.depth[i])
+    };
     let (nx, ny) = (near.0 as i64 - roi.x0 as i64, near.1 as i64 - roi.y0 as i64);
     let mut seed = None;
     'outer: for rad in 0..=search as i64 {
@@ -619,9 +641,23 @@ fn pointed_surface(
 }
 
 /// Skeleton-free: the nearest compact blob (between 30 and 900 cm² at its depth) is the hand.
-fn detect_blob(frame: &Frame, k: &Intrinsics, p: &HandParams) -> Option<HandDetection> {
+fn detect_blob(
+    frame: &Frame,
+    k: &Intrinsics,
+    p: &HandParams,
+    bg: Option<&[u16]>,
+) -> Option<HandDetection> {
     let (w, h) = (k.width as usize, k.height as usize);
-    let mut valid: Vec<u16> = frame.depth.iter().copied().filter(|&d| d > 0).collect();
+    // With a background, only what stands in front of it can be the hand.
+    let margin = (p.bg_margin_m * 1000.0) as i32;
+    let fg = |i: usize| {
+        frame.depth[i] > 0
+            && bg.is_none_or(|b| b[i] == 0 || (frame.depth[i] as i32) < b[i] as i32 - margin)
+    };
+    let mut valid: Vec<u16> = (0..frame.depth.len())
+        .filter(|&i| fg(i))
+        .map(|i| frame.depth[i])
+        .collect();
     if valid.len() < 50 {
         return None;
     }
@@ -629,11 +665,13 @@ fn detect_blob(frame: &Frame, k: &Intrinsics, p: &HandParams) -> Option<HandDete
     // Try successively deeper starting depths so a few noisy near pixels do not hide the hand.
     for q in [0.002, 0.01, 0.03, 0.08] {
         let z0 = valid[((valid.len() as f64 * q) as usize).min(valid.len() - 1)] as f64 / 1000.0;
-        let band = |d: u16| d > 0 && (d as f64 / 1000.0) <= z0 + p.band_front_m + p.band_back_m;
+        let band = |i: usize| {
+            fg(i) && (frame.depth[i] as f64 / 1000.0) <= z0 + p.band_front_m + p.band_back_m
+        };
         let mut seen = vec![false; w * h];
         let mut best: Option<(f64, Vec<usize>)> = None;
         for s in 0..w * h {
-            if seen[s] || !band(frame.depth[s]) {
+            if seen[s] || !band(s) {
                 continue;
             }
             let mut comp = vec![s];
@@ -649,7 +687,7 @@ fn detect_blob(frame: &Frame, k: &Intrinsics, p: &HandParams) -> Option<HandDete
                         continue;
                     }
                     let ni = yy as usize * w + xx as usize;
-                    if !seen[ni] && band(frame.depth[ni]) {
+                    if !seen[ni] && band(ni) {
                         seen[ni] = true;
                         comp.push(ni);
                     }

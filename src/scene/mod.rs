@@ -30,7 +30,7 @@ pub enum SceneError {
 }
 
 /// The built-in scenes shipped in `scenes/`, compiled in so `pointpath teach` runs with no files.
-pub const BUILTIN: [(&str, &str); 4] = [
+pub const BUILTIN: [(&str, &str); 6] = [
     (
         "cardboard_box",
         include_str!("../../scenes/cardboard_box.toml"),
@@ -44,4 +44,12 @@ pub const BUILTIN: [(&str, &str); 4] = [
         include_str!("../../scenes/aluminium_treated.toml"),
     ),
     ("gestures", include_str!("../../scenes/gestures.toml")),
+    (
+        "cardboard_undo",
+        include_str!("../../scenes/cardboard_undo.toml"),
+    ),
+    (
+        "cardboard_pause",
+        include_str!("../../scenes/cardboard_pause.toml"),
+    ),
 ];

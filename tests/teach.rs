@@ -1,0 +1,260 @@
+//! The teach-in application: the state machine (safety gate, menu, undo) on synthetic input,
+//! and whole teach-ins of rendered scenes (cardboard box, a wrong selection undone by rock, the
+//! hands dropped mid-teach).
+
+use pointpath::frame::{Body, Frame, Joint, TrackingState};
+use pointpath::hand::gesture::Gesture;
+use pointpath::hand::palm::Circle;
+use pointpath::hand::{HandDetection, HandSource, Tip};
+use pointpath::teach::run::{truth_error, TeachOptions, TeachResult, Teacher};
+use pointpath::teach::{Action, Mode, StateMachine, TeachParams};
+use std::collections::BTreeMap;
+
+fn body(hands_up: bool) -> Body {
+    let mut j = BTreeMap::new();
+    let mut put = |n: &str, p: [f64; 3]| {
+        j.insert(
+            n.to_string(),
+            Joint {
+                p,
+                state: TrackingState::Tracked,
+            },
+        );
+    };
+    // Camera frame, y down: the spine runs up the image.
+    put("SpineBase", [0.0, 0.3, 2.0]);
+    put("SpineMid", [0.0, 0.1, 2.0]);
+    put("SpineShoulder", [0.0, -0.2, 2.0]);
+    let hy = if hands_up { -0.05 } else { 0.3 };
+    put("HandRight", [-0.2, hy, 1.8]);
+    put("HandLeft", [0.2, hy, 1.8]);
+    Body { id: 0, joints: j }
+}
+
+fn frame(i: u32, up: bool) -> Frame {
+    Frame {
+        index: i,
+        t_ms: i as f64 * 33.3,
+        width: 4,
+        height: 4,
+        depth: vec![0; 16],
+        bodies: vec![body(up)],
+    }
+}
+
+fn hand(g: Option<Gesture>, cx: f64) -> HandDetection {
+    let tips = match g {
+        Some(Gesture::Point) => vec![Tip {
+            px: [cx + 30.0, 100.0],
+            p: [0.0, 0.0, 1.5],
+            angle_deg: 30.0,
+        }],
+        _ => Vec::new(),
+    };
+    HandDetection {
+        source: HandSource::Right,
+        palm: Circle {
+            cx,
+            cy: 100.0,
+            r: 20.0,
+        },
+        palm_p: [0.0, 0.0, 1.5],
+        palm_r_m: 0.04,
+        pointing: tips.first().copied(),
+        tips,
+        raw: g,
+        pointed_px: None,
+        wrist_dir: [0.0, -1.0],
+        contour: Vec::new(),
+        candidates: Vec::new(),
+    }
+}
+
+fn run(
+    sm: &mut StateMachine,
+    n: usize,
+    up: bool,
+    g: Option<Gesture>,
+    cx: f64,
+    start: &mut u32,
+) -> Vec<Action> {
+    let mut out = Vec::new();
+    for _ in 0..n {
+        let h = hand(g, cx);
+        out.extend(sm.step(&frame(*start, up), Some(&h), 512));
+        *start += 1;
+    }
+    out
+}
+
+#[test]
+fn safety_gate_pauses_at_once_and_resumes_after_the_debounce() {
+    let mut sm = StateMachine::new(TeachParams::default());
+    let mut i = 0;
+    assert!(run(&mut sm, 20, false, Some(Gesture::Point), 200.0, &mut i).is_empty());
+    assert!(sm.paused);
+    // Pointing and confirming while the hands are down does nothing.
+    assert!(run(&mut sm, 10, false, Some(Gesture::Fist), 200.0, &mut i).is_empty());
+    // Hands up: input counts only after the gate's debounce.
+    run(&mut sm, 4, true, Some(Gesture::Point), 200.0, &mut i);
+    assert!(sm.paused);
+    run(&mut sm, 1, true, Some(Gesture::Point), 200.0, &mut i);
+    assert!(!sm.paused);
+    run(&mut sm, 6, true, Some(Gesture::Point), 200.0, &mut i);
+    let a = run(&mut sm, 6, true, Some(Gesture::Fist), 200.0, &mut i);
+    assert!(matches!(a.as_slice(), [Action::SavePlane { .. }]), "{a:?}");
+    // Rock undoes.
+    let a = run(&mut sm, 6, true, Some(Gesture::Rock), 200.0, &mut i);
+    assert_eq!(a, vec![Action::UndoPlane]);
+    // A hand drops: paused immediately, no events until it is up again.
+    let before = sm.events.len();
+    run(&mut sm, 1, false, Some(Gesture::Point), 200.0, &mut i);
+    assert!(sm.paused);
+    assert_eq!(sm.events.last().unwrap().kind, "paused");
+    run(&mut sm, 10, false, Some(Gesture::Fist), 200.0, &mut i);
+    assert_eq!(sm.events.len(), before + 1);
+}
+
+#[test]
+fn menu_selects_a_tile_by_hand_position_and_fist_confirms() {
+    let mut sm = StateMachine::new(TeachParams::default());
+    let mut i = 0;
+    run(&mut sm, 6, true, None, 100.0, &mut i);
+    assert_eq!(sm.mode, Mode::TeachPoints);
+    run(&mut sm, 6, true, Some(Gesture::Open), 100.0, &mut i);
+    assert!(sm.events.iter().any(|e| e.kind == "menu_open"));
+    // Move the open hand to the right half: the "Move robot" tile.
+    run(&mut sm, 3, true, Some(Gesture::Open), 400.0, &mut i);
+    run(&mut sm, 6, true, Some(Gesture::Fist), 400.0, &mut i);
+    assert_eq!(sm.mode, Mode::MoveRobot);
+    // In Move robot, the jog gesture starts jogging; a fist stops at once.
+    let a = run(&mut sm, 6, true, Some(Gesture::Pistol), 400.0, &mut i);
+    assert!(
+        a.iter().any(|x| matches!(x, Action::JogStart { .. })),
+        "{a:?}"
+    );
+    let a = run(&mut sm, 6, true, Some(Gesture::Fist), 400.0, &mut i);
+    assert!(a.contains(&Action::Stop), "{a:?}");
+    // Hands down while jogging: stop at once.
+    run(&mut sm, 6, true, Some(Gesture::Pistol), 400.0, &mut i);
+    let a = run(&mut sm, 1, false, Some(Gesture::Pistol), 400.0, &mut i);
+    assert_eq!(a, vec![Action::Stop]);
+}
+
+fn teach_scene(spec: &str) -> (TeachResult, pointpath::io::session::Truth) {
+    let mut s = pointpath::cli::open_scene(spec).unwrap();
+    let mut t = Teacher::new(s.intrinsics, TeachOptions::default(), None).unwrap();
+    for i in 0..s.frame_count() {
+        t.push(&s.render(i).frame).unwrap();
+    }
+    (t.finish(), s.truth_header())
+}
+
+fn kinds(r: &TeachResult) -> Vec<&str> {
+    r.events
+        .iter()
+        .map(|e| e.kind.as_str())
+        .filter(|k| *k != "gesture")
+        .collect()
+}
+
+#[test]
+fn cardboard_box_is_taught_end_to_end_within_5_mm() {
+    let (r, truth) = teach_scene("cardboard_box");
+    let k = kinds(&r);
+    assert_eq!(
+        k.iter().filter(|k| **k == "plane_saved").count(),
+        2,
+        "{k:?}"
+    );
+    assert!(k.contains(&"edge"));
+    let err = truth_error(&r, &truth).unwrap();
+    assert!(err[0] < 5.0 && err[1] < 5.0, "corner errors {err:?} mm");
+    let p = r.path.unwrap();
+    // Approach 50 mm back along the tool axis from the start.
+    let d: f64 = (0..3)
+        .map(|c| (p.approach.position[c] - p.start.position[c]).powi(2))
+        .sum::<f64>()
+        .sqrt();
+    assert!((d - 0.05).abs() < 1e-9);
+}
+
+#[test]
+fn a_wrong_selection_is_undone_by_rock_and_corrected() {
+    let (r, truth) = teach_scene("scenes/cardboard_undo.toml");
+    let k = kinds(&r);
+    let undo = k
+        .iter()
+        .position(|k| *k == "plane_undone")
+        .expect("an undo");
+    assert!(k[..undo].contains(&"plane_saved"), "{k:?}");
+    assert_eq!(
+        k[undo..].iter().filter(|k| **k == "plane_saved").count(),
+        2,
+        "{k:?}"
+    );
+    let err = truth_error(&r, &truth).unwrap();
+    assert!(err[0] < 5.0 && err[1] < 5.0, "corner errors {err:?} mm");
+}
+
+#[test]
+fn hands_dropped_mid_teach_pause_everything_and_teaching_resumes() {
+    let (r, truth) = teach_scene("scenes/cardboard_pause.toml");
+    let k = kinds(&r);
+    let first = k.iter().position(|k| *k == "plane_saved").unwrap();
+    let pause = k[first..].iter().position(|k| *k == "paused").unwrap() + first;
+    let resume = k[pause..].iter().position(|k| *k == "resumed").unwrap() + pause;
+    assert!(
+        k[pause + 1..resume].is_empty(),
+        "nothing happens while paused: {k:?}"
+    );
+    assert!(
+        k[resume..].contains(&"plane_saved") && k[resume..].contains(&"edge"),
+        "{k:?}"
+    );
+    let err = truth_error(&r, &truth).unwrap();
+    assert!(err[0] < 5.0 && err[1] < 5.0, "corner errors {err:?} mm");
+}
+
+#[test]
+fn the_main_job_writes_programs_and_pictures() {
+    let tmp = tempfile::tempdir().unwrap();
+    let json = tmp.path().join("teach.json");
+    let o = pointpath::cli::TeachCli {
+        input: None,
+        out: tmp.path().join("out"),
+        json: Some(json.clone()),
+        backend: pointpath::gpu::Backend::Cpu,
+        calib: None,
+        send_ur: None,
+        seed: None,
+        progress: false,
+    };
+    let text = pointpath::cli::teach(&o).unwrap();
+    assert!(
+        text.contains("plane_saved") && text.contains("corner error against truth"),
+        "{text}"
+    );
+    for f in [
+        "path.script",
+        "path.src",
+        "path.mod",
+        "path.json",
+        "teach_overlay.png",
+    ] {
+        assert!(tmp.path().join("out").join(f).exists(), "{f}");
+    }
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(json).unwrap()).unwrap();
+    for key in ["events", "planes", "edge", "path", "truth_error_mm"] {
+        assert!(!v[key].is_null(), "{key} missing");
+    }
+    assert!(
+        v["path"]["robot"]["start"]["quaternion"]
+            .as_array()
+            .unwrap()
+            .len()
+            == 4
+    );
+    assert!(v["edge"]["line"]["direction"].as_array().is_some());
+}
