@@ -718,9 +718,10 @@ pub fn hand(
     opts: InputOptions,
     json: Option<&Path>,
     overlay: Option<&Path>,
+    background: bool,
     show: bool,
 ) -> Result<String, CliError> {
-    use crate::hand::{detect, gesture::Debouncer, HandParams, HandSource};
+    use crate::hand::{detect_bg, gesture::Debouncer, HandParams, HandSource};
     let input = Input::open(path, opts)?;
     let k = input.require_intrinsics()?;
     let p = HandParams::default();
@@ -735,9 +736,14 @@ pub fn hand(
         std::collections::HashMap::new();
     let mut frames = Vec::new();
     let mut text = String::new();
+    let bg = if background && !input.is_empty() {
+        Some(input.load(0)?.depth)
+    } else {
+        None
+    };
     for i in 0..input.len() {
         let f = input.load(i)?;
-        let dets = detect(&f, &k, &p);
+        let dets = detect_bg(&f, &k, &p, bg.as_deref());
         let mut hands = Vec::new();
         for d in &dets {
             let key = match d.source {

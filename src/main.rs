@@ -131,6 +131,9 @@ enum Cmd {
         /// uniformity with the other commands.
         #[arg(long, value_enum, default_value = "auto")]
         backend: Backend,
+        /// Use the first frame as the background: only what stands in front of it is a hand.
+        #[arg(long)]
+        background: bool,
     },
     /// Solve the camera → robot-base transform from point pairs (CSV: cam x,y,z, base x,y,z).
     Calibrate {
@@ -375,6 +378,7 @@ fn run() -> Result<(), CliError> {
             json,
             overlay,
             backend: _,
+            background,
         } => {
             let opts = InputOptions {
                 intrinsics: args.intrinsics,
@@ -382,7 +386,14 @@ fn run() -> Result<(), CliError> {
             };
             print!(
                 "{}",
-                cli::hand(&input, opts, json.as_deref(), overlay.as_deref(), tty)?
+                cli::hand(
+                    &input,
+                    opts,
+                    json.as_deref(),
+                    overlay.as_deref(),
+                    background,
+                    tty
+                )?
             );
         }
         Cmd::Eval {

@@ -485,7 +485,13 @@ pub fn pose(cfg: &OperatorConfig, t: f64, cam: DVec3) -> OperatorPose {
         let sh = b.shoulder(side);
         let side_sign = if side == Side::Right { 1.0 } else { -1.0 };
         let wrist = palm - f * 0.055;
-        let pole = -b.up + b.right * side_sign * 0.6 - b.fwd * 0.2;
+        // Elbow bend: behind the hand's pointing direction (a natural wrist, the forearm roughly
+        // along the hand), except for a hanging arm, whose elbow points down and out.
+        let pole = if f.dot(b.up) < -0.7 {
+            -b.up + b.right * side_sign * 0.6 - b.fwd * 0.2
+        } else {
+            -f - b.up * 0.5 + b.right * side_sign * 0.3
+        };
         let (elbow, wrist2, short) = two_bone(sh, wrist, 0.30 * k, 0.27 * k, pole);
         shortfall = shortfall.max(short);
         palm += wrist2 - wrist;
