@@ -157,16 +157,51 @@ impl GpuGrower {
         Ok(())
     }
 
-    fn dispatch(
-        &self,
-        pass: &mut wgpu::ComputePass<'_>,
-        pipeline: &wgpu::ComputePipeline,
-        bg: &wgpu::BindGroup,
-        groups: u32,
-    ) {
-        pass.set_pipeline(pipeline);
-        pass.set_bind_group(0, bg, &[]);
+    /// Records pass `k` (0 mask, 1 merge, 2 compress, 3 reduce, 4 finalize) with its workgroup
+    /// count: 256 pixels a group, 4096 for the reduce, one group for the finalize.
+    fn pass(&self, pass: &mut wgpu::ComputePass<'_>, k: usize) {
+        let pipes = [
+            &self.mask,
+            &self.merge,
+            &self.compress,
+            &self.reduce,
+            &self.finalize,
+        ];
+        let groups = match k {
+            3 => (self.n as u32).div_ceil(4096),
+            4 => 1,
+            _ => (self.n as u32).div_ceil(256),
+        };
+        pass.set_pipeline(pipes[k]);
+        pass.set_bind_group(0, &self.bg[k], &[]);
         pass.dispatch_workgroups(groups, 1, 1);
+    }
+
+    /// An encoder holding one compute pass that runs `passes` in order.
+    fn record(&self, label: &str, passes: impl IntoIterator<Item = usize>) -> wgpu::CommandEncoder {
+        let mut enc = self
+            .ctx
+            .device
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some(label) });
+        {
+            let mut cp = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                label: Some(label),
+                timestamp_writes: None,
+            });
+            for k in passes {
+                self.pass(&mut cp, k);
+            }
+        }
+        enc
+    }
+
+    fn set_inputs(&self, p: &GrowUniform, init: &GrowState) {
+        self.ctx
+            .queue
+            .write_buffer(&self.uniform, 0, bytemuck::bytes_of(p));
+        self.ctx
+            .queue
+            .write_buffer(&self.state, 0, bytemuck::bytes_of(init));
     }
 
     /// Grows from `init` (its plane, done = 0) with `p`; returns the final labels and state.
@@ -175,96 +210,22 @@ impl GpuGrower {
         p: &GrowUniform,
         init: GrowState,
     ) -> Result<(&[u32], GrowState), GpuError> {
-        self.ctx
-            .queue
-            .write_buffer(&self.uniform, 0, bytemuck::bytes_of(p));
-        self.ctx
-            .queue
-            .write_buffer(&self.state, 0, bytemuck::bytes_of(&init));
-        let groups = (self.n as u32).div_ceil(256);
-        let mut enc = self
-            .ctx
-            .device
-            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
-                label: Some("pointpath.grow"),
-            });
-        {
-            let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
-                label: Some("pointpath.grow"),
-                timestamp_writes: None,
-            });
-            for _ in 0..p.max_iters.clamp(1, 16) {
-                self.dispatch(&mut pass, &self.mask, &self.bg[0], groups);
-                self.dispatch(&mut pass, &self.merge, &self.bg[1], groups);
-                self.dispatch(&mut pass, &self.compress, &self.bg[2], groups);
-                self.dispatch(
-                    &mut pass,
-                    &self.reduce,
-                    &self.bg[3],
-                    (self.n as u32).div_ceil(4096),
-                );
-                self.dispatch(&mut pass, &self.finalize, &self.bg[4], 1);
-            }
-        }
+        self.set_inputs(p, &init);
+        let iters = p.max_iters.clamp(1, 16) as usize;
+        let enc = self.record("pointpath.grow", (0..iters).flat_map(|_| 0..5));
         self.read(enc)
     }
 
     /// Wall time (ms) of each pass alone — mask, merge, compress, reduce, finalize — after a grow
     /// set them up, each as 10 dispatches in one submission (benchmarks: where the time goes).
     pub fn time_passes(&mut self, p: &GrowUniform, init: GrowState) -> Result<[f64; 5], GpuError> {
-        let groups = (self.n as u32).div_ceil(256);
         let mut out = [0.0; 5];
         for (k, out_k) in out.iter_mut().enumerate() {
-            self.ctx
-                .queue
-                .write_buffer(&self.uniform, 0, bytemuck::bytes_of(p));
-            self.ctx
-                .queue
-                .write_buffer(&self.state, 0, bytemuck::bytes_of(&init));
+            self.set_inputs(p, &init);
             // Put the labels into their post-merge state first, so every pass sees real data.
-            let mut enc = self
-                .ctx
-                .device
-                .create_command_encoder(&wgpu::CommandEncoderDescriptor {
-                    label: Some("pointpath.grow.time"),
-                });
-            {
-                let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
-                    label: Some("pointpath.grow.time"),
-                    timestamp_writes: None,
-                });
-                self.dispatch(&mut pass, &self.mask, &self.bg[0], groups);
-                self.dispatch(&mut pass, &self.merge, &self.bg[1], groups);
-                self.dispatch(&mut pass, &self.compress, &self.bg[2], groups);
-            }
-            self.ctx.submit_and_wait(enc.finish())?;
-            let pipes = [
-                &self.mask,
-                &self.merge,
-                &self.compress,
-                &self.reduce,
-                &self.finalize,
-            ];
-            let mut enc = self
-                .ctx
-                .device
-                .create_command_encoder(&wgpu::CommandEncoderDescriptor {
-                    label: Some("pointpath.grow.time"),
-                });
-            {
-                let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
-                    label: Some("pointpath.grow.time"),
-                    timestamp_writes: None,
-                });
-                for _ in 0..10 {
-                    let g = match k {
-                        3 => (self.n as u32).div_ceil(4096),
-                        4 => 1,
-                        _ => groups,
-                    };
-                    self.dispatch(&mut pass, pipes[k], &self.bg[k], g);
-                }
-            }
+            self.ctx
+                .submit_and_wait(self.record("pointpath.grow.time", 0..3).finish())?;
+            let enc = self.record("pointpath.grow.time", std::iter::repeat_n(k, 10));
             let t0 = std::time::Instant::now();
             self.ctx.submit_and_wait(enc.finish())?;
             *out_k = t0.elapsed().as_secs_f64() * 100.0;
@@ -285,30 +246,11 @@ impl GpuGrower {
             max_iters: 1,
             ..Default::default()
         };
-        self.ctx
-            .queue
-            .write_buffer(&self.uniform, 0, bytemuck::bytes_of(&p));
-        self.ctx
-            .queue
-            .write_buffer(&self.state, 0, bytemuck::bytes_of(&GrowState::default()));
+        self.set_inputs(&p, &GrowState::default());
         self.ctx
             .queue
             .write_buffer(&self.labels, 0, bytemuck::cast_slice(&labels));
-        let groups = (self.n as u32).div_ceil(256);
-        let mut enc = self
-            .ctx
-            .device
-            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
-                label: Some("pointpath.grow.components"),
-            });
-        {
-            let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
-                label: Some("pointpath.grow.components"),
-                timestamp_writes: None,
-            });
-            self.dispatch(&mut pass, &self.merge, &self.bg[1], groups);
-            self.dispatch(&mut pass, &self.compress, &self.bg[2], groups);
-        }
+        let enc = self.record("pointpath.grow.components", [1, 2]);
         Ok(self.read(enc)?.0)
     }
 

@@ -205,7 +205,6 @@ impl FramePipeline {
         stages: Stages,
         repeats: u32,
     ) -> Result<f64, PreprocessError> {
-        let px = self.k.len() as u32;
         let mut enc = self
             .ctx
             .device
@@ -218,22 +217,28 @@ impl FramePipeline {
                 timestamp_writes: None,
             });
             for _ in 0..repeats {
-                if stages.average {
-                    self.average.encode(&mut pass, &self.bg_avg, px);
-                }
-                if stages.bilateral {
-                    self.bilateral
-                        .encode(&mut pass, &self.bg_bil, self.k.width, self.k.height);
-                }
-                if stages.normals {
-                    self.normals
-                        .encode(&mut pass, &self.bg_nrm, self.k.width, self.k.height);
-                }
+                self.encode_stages(&mut pass, stages);
             }
         }
         let t0 = std::time::Instant::now();
         self.ctx.submit_and_wait(enc.finish())?;
         Ok(t0.elapsed().as_secs_f64() * 1000.0)
+    }
+
+    /// Records the chosen stages' dispatches into `pass`, in chain order.
+    fn encode_stages(&self, pass: &mut wgpu::ComputePass<'_>, stages: Stages) {
+        let px = self.k.len() as u32;
+        if stages.average {
+            self.average.encode(pass, &self.bg_avg, px);
+        }
+        if stages.bilateral {
+            self.bilateral
+                .encode(pass, &self.bg_bil, self.k.width, self.k.height);
+        }
+        if stages.normals {
+            self.normals
+                .encode(pass, &self.bg_nrm, self.k.width, self.k.height);
+        }
     }
 
     /// Runs the whole chain and reads back what `want` names.
@@ -251,7 +256,6 @@ impl FramePipeline {
             return Err(PreprocessError::Empty);
         }
         let ctx = &self.ctx;
-        let px = self.k.len() as u32;
         let mut enc = ctx
             .device
             .create_command_encoder(&wgpu::CommandEncoderDescriptor {
@@ -262,17 +266,7 @@ impl FramePipeline {
                 label: Some("pointpath.preprocess"),
                 timestamp_writes: None,
             });
-            if stages.average {
-                self.average.encode(&mut pass, &self.bg_avg, px);
-            }
-            if stages.bilateral {
-                self.bilateral
-                    .encode(&mut pass, &self.bg_bil, self.k.width, self.k.height);
-            }
-            if stages.normals {
-                self.normals
-                    .encode(&mut pass, &self.bg_nrm, self.k.width, self.k.height);
-            }
+            self.encode_stages(&mut pass, stages);
         }
         let n = self.k.len() as u64;
         if want.average {

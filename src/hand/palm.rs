@@ -13,12 +13,8 @@ pub struct Circle {
     pub r: f64,
 }
 
-/// Largest empty circle of `contour` whose centre lies inside the mask (`inside(x, y)`).
-/// `None` for fewer than three distinct points or no Voronoi vertex inside.
-pub fn largest_empty_circle(
-    contour: &[(i32, i32)],
-    inside: impl Fn(f64, f64) -> bool,
-) -> Option<Circle> {
+/// Delaunay triangulation of the distinct contour points; `None` below three.
+fn triangulate(contour: &[(i32, i32)]) -> Option<DelaunayTriangulation<Point2<f64>>> {
     let mut pts: Vec<Point2<f64>> = contour
         .iter()
         .map(|&(x, y)| Point2::new(x as f64, y as f64))
@@ -32,7 +28,16 @@ pub fn largest_empty_circle(
     if pts.len() < 3 {
         return None;
     }
-    let t: DelaunayTriangulation<Point2<f64>> = DelaunayTriangulation::bulk_load(pts).ok()?;
+    DelaunayTriangulation::bulk_load(pts).ok()
+}
+
+/// Largest empty circle of `contour` whose centre lies inside the mask (`inside(x, y)`).
+/// `None` for fewer than three distinct points or no Voronoi vertex inside.
+pub fn largest_empty_circle(
+    contour: &[(i32, i32)],
+    inside: impl Fn(f64, f64) -> bool,
+) -> Option<Circle> {
+    let t = triangulate(contour)?;
     let mut best: Option<Circle> = None;
     for f in t.inner_faces() {
         let (c, r2) = f.circumcircle();
@@ -81,20 +86,7 @@ pub fn voronoi_edges(
     contour: &[(i32, i32)],
     inside: impl Fn(f64, f64) -> bool,
 ) -> Vec<([f64; 2], [f64; 2])> {
-    let mut pts: Vec<Point2<f64>> = contour
-        .iter()
-        .map(|&(x, y)| Point2::new(x as f64, y as f64))
-        .collect();
-    pts.sort_by(|a, b| {
-        (a.x, a.y)
-            .partial_cmp(&(b.x, b.y))
-            .unwrap_or(std::cmp::Ordering::Equal)
-    });
-    pts.dedup();
-    if pts.len() < 3 {
-        return Vec::new();
-    }
-    let Ok(t) = DelaunayTriangulation::<Point2<f64>>::bulk_load(pts) else {
+    let Some(t) = triangulate(contour) else {
         return Vec::new();
     };
     let mut out = Vec::new();
