@@ -138,6 +138,28 @@ pub fn info(path: &Path, opts: InputOptions) -> Result<String, CliError> {
             return Ok(s);
         }
     }
+    let ext = path
+        .extension()
+        .map(|e| e.to_string_lossy().to_ascii_lowercase())
+        .unwrap_or_default();
+    if path.is_file() && ext != "png" && ext != "pcd" {
+        // Not a depth input: say what it is rather than fail (a capture folder holds readmes too).
+        let bytes = std::fs::read(path).map_err(|e| io::IoError::Os {
+            path: path.to_path_buf(),
+            source: e,
+        })?;
+        let head = &bytes[..bytes.len().min(4096)];
+        let kind = if !head.contains(&0) && std::str::from_utf8(head).is_ok() {
+            format!(
+                "text, {} lines",
+                String::from_utf8_lossy(&bytes).lines().count()
+            )
+        } else {
+            "binary".to_string()
+        };
+        let _ = writeln!(s, "{}: not a depth input ({kind}, {} bytes); depth inputs are session directories, folders of 16-bit PNGs, .png and .pcd", path.display(), bytes.len());
+        return Ok(s);
+    }
     let input = Input::open(path, opts)?;
     let _ = writeln!(s, "{}: {}", path.display(), input.kind);
     if let Some(sensor) = &input.sensor {

@@ -31,10 +31,12 @@ fn info_works_on_every_real_capture() {
         );
         for e in std::fs::read_dir(&dir).unwrap() {
             let p = e.unwrap().path();
+            let text = info(&p, opts).unwrap();
             if p.extension().is_some_and(|x| x == "png") {
-                let text = info(&p, opts).unwrap();
                 assert!(text.contains("640×480"), "{text}");
                 seen += 1;
+            } else {
+                assert!(text.contains("not a depth input"), "{text}");
             }
         }
     }
