@@ -203,6 +203,15 @@ enum EvalCmd {
     },
 }
 
+impl InputArgs {
+    fn options(&self) -> InputOptions {
+        InputOptions {
+            intrinsics: self.intrinsics,
+            depth_unit_mm: self.depth_unit,
+        }
+    }
+}
+
 fn parse_seed(s: &str) -> Result<(i64, i64), String> {
     let v: Vec<i64> = s
         .split(',')
@@ -283,10 +292,7 @@ fn run() -> Result<(), CliError> {
             start,
             args,
         } => {
-            let opts = InputOptions {
-                intrinsics: args.intrinsics,
-                depth_unit_mm: args.depth_unit,
-            };
+            let opts = args.options();
             print!("{}", cli::preprocess(&input, opts, &out, backend, start)?);
         }
         Cmd::Edge {
@@ -305,10 +311,7 @@ fn run() -> Result<(), CliError> {
                     seeds.len()
                 )));
             }
-            let opts = InputOptions {
-                intrinsics: args.intrinsics,
-                depth_unit_mm: args.depth_unit,
-            };
+            let opts = args.options();
             let text = cli::edge(
                 &input,
                 opts,
@@ -380,10 +383,7 @@ fn run() -> Result<(), CliError> {
             backend: _,
             background,
         } => {
-            let opts = InputOptions {
-                intrinsics: args.intrinsics,
-                depth_unit_mm: args.depth_unit,
-            };
+            let opts = args.options();
             print!(
                 "{}",
                 cli::hand(
@@ -429,16 +429,7 @@ fn run() -> Result<(), CliError> {
             );
         }
         Cmd::Info { input, args } => {
-            print!(
-                "{}",
-                cli::info(
-                    &input,
-                    InputOptions {
-                        intrinsics: args.intrinsics,
-                        depth_unit_mm: args.depth_unit
-                    }
-                )?
-            );
+            print!("{}", cli::info(&input, args.options())?);
         }
     }
     Ok(())

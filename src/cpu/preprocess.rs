@@ -140,6 +140,11 @@ impl CpuPreprocessor {
         })
     }
 
+    /// The camera the chain was built for.
+    pub fn intrinsics(&self) -> Intrinsics {
+        self.k
+    }
+
     /// The settings.
     pub fn config(&self) -> &PreprocessConfig {
         &self.cfg

@@ -566,8 +566,7 @@ fn touches_near(c: &[bool], other: &[bool], at: [f64; 2], r: i64, w: usize, h: u
     false
 }
 
-/// Grows the two regions from their seeds (with one relaxed retry for a region that comes out
-/// too small).
+/// Grows the two regions from their seeds ([`crate::plane::grow_with_retry`]).
 pub fn grow_regions(
     nf: &NormalFrame,
     seeds: [(i64, i64); 2],
@@ -576,30 +575,15 @@ pub fn grow_regions(
     ep: &EdgeParams,
     mut gpu: Option<&mut crate::gpu::grow::GpuGrower>,
 ) -> Result<[Region; 2], EdgeError> {
-    use crate::plane::{grow_parallel, seq, Grower};
-    let mut regions = Vec::with_capacity(2);
-    for (u, v) in seeds {
-        let mut grow = |gp: &crate::plane::GrowParams| match grower {
-            Grower::Sequential => seq::grow(nf, u, v, gp),
-            Grower::Parallel => grow_parallel(nf, u, v, gp, gpu.as_deref_mut()),
-        };
-        // Noisy surfaces (specular metal) can stop a region early: retry once with the
-        // thresholds relaxed by the factor `retry_relax` before giving up.
-        let r = match grow(gp) {
-            Err(crate::plane::PlaneError::TooSmall { .. }) => {
-                let relaxed = crate::plane::GrowParams {
-                    max_angle_deg: gp.max_angle_deg * ep.retry_relax,
-                    max_dist_m: gp.max_dist_m * ep.retry_relax,
-                    ..*gp
-                };
-                grow(&relaxed)?
-            }
-            other => other?,
-        };
-        regions.push(r);
-    }
-    let rb = regions.pop().expect("two regions");
-    let ra = regions.pop().expect("two regions");
+    let ra = crate::plane::grow_with_retry(
+        nf,
+        seeds[0],
+        grower,
+        gp,
+        ep.retry_relax,
+        gpu.as_deref_mut(),
+    )?;
+    let rb = crate::plane::grow_with_retry(nf, seeds[1], grower, gp, ep.retry_relax, gpu)?;
     Ok([ra, rb])
 }
 

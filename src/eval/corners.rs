@@ -4,7 +4,7 @@
 use crate::edge::{edge_from_seeds, EdgeParams, Method};
 use crate::io::session::Truth;
 use crate::params::PreprocessConfig;
-use crate::plane::{normal_frame, GrowParams, Grower};
+use crate::plane::{GrowParams, Grower};
 use crate::scene::Scene;
 use std::sync::Arc;
 
@@ -120,6 +120,8 @@ pub fn run(
                     .map_err(|e| e.to_string())?,
             );
         }
+        let mut builder =
+            crate::plane::NormalFrameBuilder::new(k, cfg, gpu).map_err(|e| e.to_string())?;
         let mut errs = [Vec::new(), Vec::new()];
         let mut failures = 0;
         for a in 0..attempts {
@@ -128,7 +130,7 @@ pub fn run(
                 .map(|i| scene.render(i).frame.depth)
                 .collect();
             let refs: Vec<&[u16]> = frames.iter().map(|f| f.as_slice()).collect();
-            let nf = normal_frame(k, &refs, cfg, gpu).map_err(|e| e.to_string())?;
+            let nf = builder.build(&refs).map_err(|e| e.to_string())?;
             if let Some(g) = grower_gpu.as_mut() {
                 g.upload(&nf).map_err(|e| e.to_string())?;
             }

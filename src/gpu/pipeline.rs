@@ -312,6 +312,11 @@ impl FramePipeline {
         })
     }
 
+    /// The camera the chain was built for.
+    pub fn intrinsics(&self) -> Intrinsics {
+        self.k
+    }
+
     /// The settings.
     pub fn config(&self) -> &PreprocessConfig {
         &self.cfg

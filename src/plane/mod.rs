@@ -280,45 +280,99 @@ pub enum Grower {
     Parallel,
 }
 
-/// Builds the normal frame from depth frames (the first `cfg.frames` are averaged) on the GPU
-/// when `gpu` is given, else on the CPU.
+/// Makes normal frames from depth frames, with its preprocessor (and, on the GPU, its
+/// pipelines and buffers) created once and reused for every normal frame.
+pub enum NormalFrameBuilder {
+    Cpu(crate::cpu::preprocess::CpuPreprocessor),
+    Gpu(crate::gpu::FramePipeline),
+}
+
+impl NormalFrameBuilder {
+    /// On the GPU when `gpu` is given, else on the CPU.
+    pub fn new(
+        k: crate::frame::Intrinsics,
+        cfg: crate::params::PreprocessConfig,
+        gpu: Option<&std::sync::Arc<crate::gpu::GpuContext>>,
+    ) -> Result<Self, crate::cpu::preprocess::PreprocessError> {
+        Ok(match gpu {
+            Some(ctx) => {
+                NormalFrameBuilder::Gpu(crate::gpu::FramePipeline::new(ctx.clone(), k, cfg)?)
+            }
+            None => NormalFrameBuilder::Cpu(crate::cpu::preprocess::CpuPreprocessor::new(k, cfg)?),
+        })
+    }
+
+    /// The normal frame of `frames` (the first N of them are averaged).
+    pub fn build(
+        &mut self,
+        frames: &[&[u16]],
+    ) -> Result<NormalFrame, crate::cpu::preprocess::PreprocessError> {
+        use crate::cpu::preprocess::{PreprocessError, Want};
+        if frames.is_empty() {
+            return Err(PreprocessError::Empty);
+        }
+        let (k, n) = match self {
+            NormalFrameBuilder::Cpu(p) => (p.intrinsics(), p.config().frames as usize),
+            NormalFrameBuilder::Gpu(p) => (p.intrinsics(), p.config().frames as usize),
+        };
+        let take = frames.len().min(n);
+        let o = match self {
+            NormalFrameBuilder::Cpu(p) => {
+                p.reset();
+                for f in &frames[..take] {
+                    p.push(f)?;
+                }
+                p.run(Want::NORMAL_FRAME)?
+            }
+            NormalFrameBuilder::Gpu(p) => {
+                p.reset();
+                for f in &frames[..take] {
+                    p.push(f)?;
+                }
+                p.run(Want::NORMAL_FRAME)?
+            }
+        };
+        Ok(NormalFrame {
+            k,
+            depth_mm: o.filtered.unwrap_or_default().to_vec(),
+            vertices: o.vertices.unwrap_or_default().to_vec(),
+            normals: o.normals.unwrap_or_default().to_vec(),
+        })
+    }
+}
+
+/// Builds one normal frame from depth frames (the first `cfg.frames` are averaged) on the GPU
+/// when `gpu` is given, else on the CPU. Callers that make many keep a [`NormalFrameBuilder`].
 pub fn normal_frame(
     k: crate::frame::Intrinsics,
     frames: &[&[u16]],
     cfg: crate::params::PreprocessConfig,
     gpu: Option<&std::sync::Arc<crate::gpu::GpuContext>>,
 ) -> Result<NormalFrame, crate::cpu::preprocess::PreprocessError> {
-    use crate::cpu::preprocess::{CpuPreprocessor, Want};
-    let take = frames.len().min(cfg.frames as usize).max(1);
-    let mut nf = NormalFrame {
-        k,
-        depth_mm: Vec::new(),
-        vertices: Vec::new(),
-        normals: Vec::new(),
+    NormalFrameBuilder::new(k, cfg, gpu)?.build(frames)
+}
+
+/// Grows one region with the chosen grower; a region that comes out too small (noisy surfaces
+/// such as specular metal stop it early) is retried once with the angle and distance thresholds
+/// multiplied by `relax`.
+pub fn grow_with_retry(
+    nf: &NormalFrame,
+    (u, v): (i64, i64),
+    grower: Grower,
+    gp: &GrowParams,
+    relax: f64,
+    mut gpu: Option<&mut crate::gpu::grow::GpuGrower>,
+) -> Result<Region, PlaneError> {
+    let mut grow = |gp: &GrowParams| match grower {
+        Grower::Sequential => seq::grow(nf, u, v, gp),
+        Grower::Parallel => grow_parallel(nf, u, v, gp, gpu.as_deref_mut()),
     };
-    let mut fill = |o: crate::cpu::preprocess::Outputs<'_>| {
-        nf.depth_mm = o.filtered.unwrap_or_default().to_vec();
-        nf.vertices = o.vertices.unwrap_or_default().to_vec();
-        nf.normals = o.normals.unwrap_or_default().to_vec();
-    };
-    match gpu {
-        Some(ctx) => {
-            let mut p = crate::gpu::FramePipeline::new(ctx.clone(), k, cfg)?;
-            for f in &frames[..take] {
-                p.push(f)?;
-            }
-            fill(p.run(Want::NORMAL_FRAME)?);
-        }
-        None => {
-            let mut p = CpuPreprocessor::new(k, cfg)?;
-            for f in &frames[..take] {
-                p.push(f)?;
-            }
-            fill(p.run(Want::NORMAL_FRAME)?);
-        }
+    match grow(gp) {
+        Err(PlaneError::TooSmall { .. }) => grow(&GrowParams {
+            max_angle_deg: gp.max_angle_deg * relax,
+            max_dist_m: gp.max_dist_m * relax,
+            ..*gp
+        }),
+        other => other,
     }
-    if frames.is_empty() {
-        return Err(crate::cpu::preprocess::PreprocessError::Empty);
-    }
-    Ok(nf)
 }

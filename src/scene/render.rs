@@ -584,12 +584,6 @@ impl Scene {
         let mut bodies = Vec::new();
         let mut hands = Vec::new();
         if let Some(op) = &op {
-            let spine_mid_z = op
-                .joints
-                .iter()
-                .find(|(n, _)| *n == "SpineMid")
-                .map(|j| j.1.z)
-                .unwrap_or(0.0);
             let table_h = self.cfg.objects.iter().find_map(|o| match o {
                 ObjectConfig::Table { height, .. } => Some(*height),
                 _ => None,
@@ -633,26 +627,15 @@ impl Scene {
             }
             bodies.push(Body { id: 0, joints });
             for (hp, hm) in &op.hands {
-                let cap = self.to_camera(hm.tip);
-                let tip_c = cap - cap.normalize() * hm.tip_radius;
-                let tip_px = k.project(tip_c.to_array()).unwrap_or([-1.0, -1.0]);
-                let (pu, pv) = (tip_px[0].round(), tip_px[1].round());
-                let tip_visible =
+                let mut th = self.truth_hand(hp, hm, &op);
+                let (pu, pv) = (th.tip_px[0].round(), th.tip_px[1].round());
+                th.tip_visible =
                     pu >= 0.0 && pv >= 0.0 && (pu as usize) < w && (pv as usize) < h && {
                         let idx = pv as usize * w + pu as usize;
                         matches!(self.hit[idx].1, HitKind::Hand(s) if s == hp.side)
-                            && (self.zbuf[idx] - tip_c.z).abs() < 0.03
+                            && (self.zbuf[idx] - th.tip[2]).abs() < 0.03
                     };
-                hands.push(TruthHand {
-                    side: hp.side.name().into(),
-                    tip_px,
-                    tip: tip_c.to_array(),
-                    gesture: hp.gesture.name().into(),
-                    fingers: hp.gesture.fingers(),
-                    palm: self.to_camera(hp.palm).to_array(),
-                    raised: hp.palm.z > spine_mid_z,
-                    tip_visible,
-                });
+                hands.push(th);
             }
         }
         RenderedFrame {
@@ -673,41 +656,57 @@ impl Scene {
         }
     }
 
-    /// The truth of frame `i` alone (hand poses, fingertips, gestures), without ray casting.
+    /// The truth of frame `i` alone (hand poses, fingertips, gestures), without ray casting
+    /// (`tip_visible` is false: nothing was rendered to see it).
     pub fn render_truth_only(&self, i: usize) -> TruthFrame {
-        let k = self.intrinsics;
         let t = i as f64 / self.cfg.fps;
-        let mut hands = Vec::new();
-        if let Some(op) = self
+        let hands = match self
             .cfg
             .operator
             .as_ref()
             .map(|o| operator::pose(o, t, self.cam))
         {
-            let spine_mid_z = op
-                .joints
+            Some(op) => op
+                .hands
                 .iter()
-                .find(|(n, _)| *n == "SpineMid")
-                .map(|j| j.1.z)
-                .unwrap_or(0.0);
-            for (hp, hm) in &op.hands {
-                let cap = self.to_camera(hm.tip);
-                let tip_c = cap - cap.normalize() * hm.tip_radius;
-                hands.push(TruthHand {
-                    side: hp.side.name().into(),
-                    tip_px: k.project(tip_c.to_array()).unwrap_or([-1.0, -1.0]),
-                    tip: tip_c.to_array(),
-                    gesture: hp.gesture.name().into(),
-                    fingers: hp.gesture.fingers(),
-                    palm: self.to_camera(hp.palm).to_array(),
-                    raised: hp.palm.z > spine_mid_z,
-                    tip_visible: false,
-                });
-            }
-        }
+                .map(|(hp, hm)| self.truth_hand(hp, hm, &op))
+                .collect(),
+            None => Vec::new(),
+        };
         TruthFrame {
             index: i as u32,
             hands,
+        }
+    }
+
+    /// A hand's truth: the fingertip on the visible surface of its end cap (moved toward the
+    /// camera by the cap radius), its pixel, gesture and whether it is above the navel.
+    fn truth_hand(
+        &self,
+        hp: &operator::HandPose,
+        hm: &operator::HandModel,
+        op: &operator::OperatorPose,
+    ) -> TruthHand {
+        let spine_mid_z = op
+            .joints
+            .iter()
+            .find(|(n, _)| *n == "SpineMid")
+            .map(|j| j.1.z)
+            .unwrap_or(0.0);
+        let cap = self.to_camera(hm.tip);
+        let tip_c = cap - cap.normalize() * hm.tip_radius;
+        TruthHand {
+            side: hp.side.name().into(),
+            tip_px: self
+                .intrinsics
+                .project(tip_c.to_array())
+                .unwrap_or([-1.0, -1.0]),
+            tip: tip_c.to_array(),
+            gesture: hp.gesture.name().into(),
+            fingers: hp.gesture.fingers(),
+            palm: self.to_camera(hp.palm).to_array(),
+            raised: hp.palm.z > spine_mid_z,
+            tip_visible: false,
         }
     }
 

@@ -183,7 +183,7 @@ impl StateMachine {
             self.event(t, "gesture", serde_json::json!({"gesture": g}));
             let prev = self.last;
             self.last = g;
-            self.on_change(t, prev, g, hand, width, &mut actions);
+            self.on_change(t, prev, g, hand, &mut actions);
         } else if self.jogging {
             if let Some(h) = hand {
                 actions.push(Action::Jog {
@@ -216,7 +216,6 @@ impl StateMachine {
         prev: Option<Gesture>,
         g: Option<Gesture>,
         hand: Option<&HandDetection>,
-        _width: u32,
         actions: &mut Vec<Action>,
     ) {
         if self.jogging && g != Some(jog::JOG_GESTURE) {

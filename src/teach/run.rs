@@ -7,7 +7,9 @@ use crate::frame::{Frame, Intrinsics};
 use crate::hand::{detect_bg, HandParams, HandSource};
 use crate::io::session::Truth;
 use crate::params::PreprocessConfig;
-use crate::plane::{grow_parallel, normal_frame, GrowParams, NormalFrame, PlaneError, Region};
+use crate::plane::{
+    grow_with_retry, GrowParams, Grower, NormalFrame, NormalFrameBuilder, PlaneError, Region,
+};
 use crate::robot::pose::{fillet_path, Path};
 use crate::robot::Transform;
 use serde::Serialize;
@@ -89,14 +91,13 @@ pub struct TeachResult {
 pub struct Teacher {
     k: Intrinsics,
     o: TeachOptions,
-    gpu: Option<Arc<crate::gpu::GpuContext>>,
+    builder: NormalFrameBuilder,
     grower: Option<crate::gpu::grow::GpuGrower>,
     sm: StateMachine,
     ring: Vec<Vec<u16>>,
     staging: Vec<Vec<u16>>,
     down_run: usize,
     ring_len: usize,
-    ring_next: usize,
     nf: Option<NormalFrame>,
     nf_stale: bool,
     planes: Vec<SavedPlane>,
@@ -125,17 +126,17 @@ impl Teacher {
             None => None,
         };
         let n = o.preprocess.frames as usize;
+        let builder = NormalFrameBuilder::new(k, o.preprocess, gpu.as_ref())?;
         Ok(Teacher {
             k,
             sm: StateMachine::new(o.teach),
             o,
-            gpu,
+            builder,
             grower,
             ring: vec![vec![0; k.len()]; n],
             staging: vec![vec![0; k.len()]; n],
             down_run: 0,
             ring_len: 0,
-            ring_next: 0,
             nf: None,
             nf_stale: true,
             planes: Vec::new(),
@@ -175,7 +176,6 @@ impl Teacher {
                 if self.down_run == n {
                     std::mem::swap(&mut self.ring, &mut self.staging);
                     self.ring_len = n;
-                    self.ring_next = 0;
                     self.nf_stale = true;
                 }
             }
@@ -204,7 +204,7 @@ impl Teacher {
                 .iter()
                 .map(|v| v.as_slice())
                 .collect();
-            let nf = normal_frame(self.k, &frames, self.o.preprocess, self.gpu.as_ref())?;
+            let nf = self.builder.build(&frames)?;
             if let Some(g) = self.grower.as_mut() {
                 g.upload(&nf)?;
             }
@@ -215,23 +215,18 @@ impl Teacher {
     }
 
     fn grow(&mut self, seed: (i64, i64)) -> Result<Region, PlaneError> {
-        let gp = self.o.grow;
-        let relax = self.o.edge.retry_relax;
         let nf = self
             .nf
             .as_ref()
             .ok_or(PlaneError::Fit("no normal frame".into()))?;
-        match grow_parallel(nf, seed.0, seed.1, &gp, self.grower.as_mut()) {
-            Err(PlaneError::TooSmall { .. }) => {
-                let r = GrowParams {
-                    max_angle_deg: gp.max_angle_deg * relax,
-                    max_dist_m: gp.max_dist_m * relax,
-                    ..gp
-                };
-                grow_parallel(nf, seed.0, seed.1, &r, self.grower.as_mut())
-            }
-            other => other,
-        }
+        grow_with_retry(
+            nf,
+            seed,
+            Grower::Parallel,
+            &self.o.grow,
+            self.o.edge.retry_relax,
+            self.grower.as_mut(),
+        )
     }
 
     fn act(&mut self, t: f64, a: Action) -> Result<(), TeachError> {
