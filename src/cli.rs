@@ -741,6 +741,7 @@ pub fn hand(
     json: Option<&Path>,
     overlay: Option<&Path>,
     background: bool,
+    no_skeleton: bool,
     show: bool,
 ) -> Result<String, CliError> {
     use crate::hand::{detect_bg, gesture::Debouncer, HandParams, HandSource};
@@ -764,14 +765,26 @@ pub fn hand(
         None
     };
     for i in 0..input.len() {
-        let f = input.load(i)?;
+        let mut f = input.load(i)?;
+        if no_skeleton {
+            f.bodies.clear();
+        }
         let dets = detect_bg(&f, &k, &p, bg.as_deref());
         let mut hands = Vec::new();
+        let mut blobs = 0;
         for d in &dets {
+            // Skeleton-free blobs come left to right: the first is the operator's right hand.
             let key = match d.source {
                 HandSource::Right => "right",
                 HandSource::Left => "left",
-                HandSource::Blob => "blob",
+                HandSource::Blob => {
+                    blobs += 1;
+                    if blobs == 1 {
+                        "blob"
+                    } else {
+                        "blob2"
+                    }
+                }
             };
             let pubd = deb
                 .entry(key)
@@ -928,6 +941,8 @@ pub struct TeachCli {
     pub calib: Option<std::path::PathBuf>,
     pub send_ur: Option<String>,
     pub seed: Option<u64>,
+    /// Drop the bodies from every frame (a plain depth camera).
+    pub no_skeleton: bool,
     pub progress: bool,
 }
 
@@ -976,7 +991,11 @@ pub fn teach_run(
         let mut t = Teacher::new(k, opts, ctx.clone())?;
         let bar = progress(input.len() as u64, o.progress, "teaching");
         for i in 0..input.len() {
-            t.push(&input.load(i)?)?;
+            let mut f = input.load(i)?;
+            if o.no_skeleton {
+                f.bodies.clear();
+            }
+            t.push(&f)?;
             send(&t, &mut sent_once)?;
             bar.inc(1);
         }
@@ -993,7 +1012,11 @@ pub fn teach_run(
         let n = scene.frame_count();
         let bar = progress(n as u64, o.progress, "teaching");
         for i in 0..n {
-            t.push(&scene.render(i).frame)?;
+            let mut f = scene.render(i).frame;
+            if o.no_skeleton {
+                f.bodies.clear();
+            }
+            t.push(&f)?;
             send(&t, &mut sent_once)?;
             bar.inc(1);
         }

@@ -55,6 +55,10 @@ enum Cmd {
         /// Noise seed for a scene input.
         #[arg(long)]
         seed: Option<u64>,
+        /// Ignore the skeleton, as with a plain depth camera (RealSense, Orbbec): the hand is the
+        /// nearest compact blob and the safety gate is open.
+        #[arg(long)]
+        no_skeleton: bool,
     },
     /// Render a scene file (or built-in scene name) into a session directory with ground truth.
     Render {
@@ -134,6 +138,10 @@ enum Cmd {
         /// Use the first frame as the background: only what stands in front of it is a hand.
         #[arg(long)]
         background: bool,
+        /// Ignore the skeleton (find the hand as the nearest compact blob), as with a plain
+        /// depth camera.
+        #[arg(long)]
+        no_skeleton: bool,
     },
     /// Solve the camera → robot-base transform from point pairs (CSV: cam x,y,z, base x,y,z).
     Calibrate {
@@ -337,6 +345,7 @@ fn run() -> Result<(), CliError> {
             calib,
             send_ur,
             seed,
+            no_skeleton,
         } => {
             let opts = cli::TeachCli {
                 input,
@@ -346,6 +355,7 @@ fn run() -> Result<(), CliError> {
                 calib,
                 send_ur,
                 seed,
+                no_skeleton,
                 progress: tty,
             };
             print!("{}", cli::teach(&opts)?);
@@ -382,6 +392,7 @@ fn run() -> Result<(), CliError> {
             overlay,
             backend: _,
             background,
+            no_skeleton,
         } => {
             let opts = args.options();
             print!(
@@ -392,6 +403,7 @@ fn run() -> Result<(), CliError> {
                     json.as_deref(),
                     overlay.as_deref(),
                     background,
+                    no_skeleton,
                     tty
                 )?
             );

@@ -181,6 +181,34 @@ fn skeleton_free_mode_finds_the_open_palm_in_real_sr305_frames() {
     assert!(five >= 5, "five fingertips in {five} of 8 frames");
 }
 
+#[test]
+fn skeleton_free_mode_finds_both_hands_right_hand_first() {
+    // cardboard_box at 3.3 s: the right hand points at the box's front face, the left is a
+    // raised fist. With the hands-down first frame as background and no bodies, both are
+    // found, the pointing (right) hand first, its fingertip on the true one.
+    let mut s = Scene::builtin("cardboard_box").unwrap();
+    let bg = s.render(0).frame.depth;
+    let rf = s.render(100);
+    let mut f = rf.frame;
+    f.bodies.clear();
+    let d = pointpath::hand::detect_bg(&f, &s.intrinsics, &HandParams::default(), Some(&bg));
+    assert_eq!(d.len(), 2, "two hands");
+    assert!(d.iter().all(|d| d.source == HandSource::Blob));
+    let right = rf.truth.hands.iter().find(|h| h.side == "right").unwrap();
+    let left = rf.truth.hands.iter().find(|h| h.side == "left").unwrap();
+    assert!(right.tip_px[0] < left.tip_px[0]);
+    let tip = d[0].pointing.expect("the right hand points");
+    let e = (tip.px[0] - right.tip_px[0]).hypot(tip.px[1] - right.tip_px[1]);
+    assert!(
+        e < 4.0,
+        "fingertip {:?} vs truth {:?}",
+        tip.px,
+        right.tip_px
+    );
+    assert_eq!(d[0].raw, Some(Gesture::Point));
+    assert_eq!(d[1].raw, Some(Gesture::Fist));
+}
+
 fn with_hand_joint(f: &mut Frame, p: [f64; 3]) {
     let b = f.bodies.first_mut().unwrap();
     b.joints.insert(

@@ -1,6 +1,6 @@
 //! The teach-in application: the state machine (safety gate, menu, undo) on synthetic input,
-//! and whole teach-ins of rendered scenes (cardboard box, a wrong selection undone by rock, the
-//! hands dropped mid-teach).
+//! and whole teach-ins of rendered scenes (each material, a wrong selection undone by rock, the
+//! hands dropped mid-teach, no skeleton at all).
 
 use pointpath::frame::{Body, Frame, Joint, TrackingState};
 use pointpath::hand::gesture::Gesture;
@@ -142,12 +142,60 @@ fn menu_selects_a_tile_by_hand_position_and_fist_confirms() {
 }
 
 fn teach_scene(spec: &str) -> (TeachResult, pointpath::io::session::Truth) {
+    teach_scene_with(spec, true)
+}
+
+/// Teaches a rendered scene; without `skeleton` every frame's bodies are dropped, as a plain
+/// depth camera delivers them.
+fn teach_scene_with(spec: &str, skeleton: bool) -> (TeachResult, pointpath::io::session::Truth) {
     let mut s = pointpath::cli::open_scene(spec).unwrap();
     let mut t = Teacher::new(s.intrinsics, TeachOptions::default(), None).unwrap();
     for i in 0..s.frame_count() {
-        t.push(&s.render(i).frame).unwrap();
+        let mut f = s.render(i).frame;
+        if !skeleton {
+            f.bodies.clear();
+        }
+        t.push(&f).unwrap();
     }
     (t.finish(), s.truth_header())
+}
+
+/// Two planes saved, an edge, and both end points within 5 mm of the truth.
+fn assert_taught(spec: &str, skeleton: bool) -> Vec<String> {
+    let (r, truth) = teach_scene_with(spec, skeleton);
+    let k: Vec<String> = kinds(&r).into_iter().map(String::from).collect();
+    assert_eq!(
+        k.iter().filter(|k| *k == "plane_saved").count(),
+        2,
+        "{spec}: {k:?}"
+    );
+    assert!(k.iter().any(|k| k == "edge"), "{spec}: {k:?}");
+    let err = truth_error(&r, &truth).unwrap();
+    assert!(
+        err[0] < 5.0 && err[1] < 5.0,
+        "{spec}: corner errors {err:?} mm"
+    );
+    k
+}
+
+#[test]
+fn raw_aluminium_angle_is_taught_end_to_end_within_5_mm() {
+    assert_taught("aluminium_angle", true);
+}
+
+#[test]
+fn treated_aluminium_angle_is_taught_end_to_end_within_5_mm() {
+    assert_taught("aluminium_treated", true);
+}
+
+#[test]
+fn a_session_without_bodies_still_teaches() {
+    // Skeleton-free: the hands are the nearest extremities in front of the background, the
+    // operator's right hand the one on the image's left; the safety gate is open.
+    for spec in ["cardboard_box", "aluminium_angle"] {
+        let k = assert_taught(spec, false);
+        assert!(!k.iter().any(|k| k == "paused"), "{spec}: {k:?}");
+    }
 }
 
 fn kinds(r: &TeachResult) -> Vec<&str> {
@@ -228,6 +276,7 @@ fn the_main_job_writes_programs_and_pictures() {
         calib: None,
         send_ur: None,
         seed: None,
+        no_skeleton: false,
         progress: false,
     };
     let text = pointpath::cli::teach(&o).unwrap();

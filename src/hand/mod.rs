@@ -1,7 +1,7 @@
 //! Fingertips and gestures from the depth image (the paper's §3): skeleton hand joint → ROI →
 //! depth-band foreground → contour → Voronoi largest empty circle (palm) → k-curvature in merged
 //! contour ROIs around the hull's candidates → 3.5·r arm circle and 110° cone filters → finger
-//! count → gesture → debounce. Without a skeleton the nearest compact blob is the hand.
+//! count → gesture → debounce. Without a skeleton the hands are the nearest hand-sized extremities.
 
 pub mod contour;
 pub mod gesture;
@@ -21,6 +21,10 @@ pub struct HandParams {
     /// Foreground band in front of / behind the hand's depth, metres.
     pub band_front_m: f64,
     pub band_back_m: f64,
+    /// The band behind the hand's depth when a background is given, metres: the background
+    /// already removes the surface, so a finger pointing away from the camera (down onto a
+    /// bench, 10 cm deeper than the knuckles) is kept whole.
+    pub band_back_bg_m: f64,
     /// Candidates beyond this many palm radii from the palm centre are the arm (§3: 3.5·r).
     pub arm_circle: f64,
     /// Candidates more than this many degrees from the wrist → hand-centre direction are
@@ -48,6 +52,7 @@ impl Default for HandParams {
             roi_m: 0.45,
             band_front_m: 0.10,
             band_back_m: 0.07,
+            band_back_bg_m: 0.15,
             arm_circle: 4.5,
             max_angle_deg: 110.0,
             min_tip_radii: 1.4,
@@ -207,10 +212,15 @@ fn detect_at_joint(
         h: ((hv + half).min(h - 1) - (hv - half).max(0) + 1) as usize,
     };
     let margin = (p.bg_margin_m * 1000.0) as i32;
+    let back = if bg.is_some() {
+        p.band_back_bg_m
+    } else {
+        p.band_back_m
+    };
     let band = |i: usize, d: u16| {
         d > 0 && bg.is_none_or(|b| b[i] == 0 || (d as i32) < b[i] as i32 - margin) && {
             let z = d as f64 / 1000.0;
-            z >= zh - p.band_front_m && z <= zh + p.band_back_m
+            z >= zh - p.band_front_m && z <= zh + back
         }
     };
     let mask = band_component(frame, k, &roi, band, (hu as usize, hv as usize), r as usize)?;
@@ -640,110 +650,247 @@ fn pointed_surface(
     None
 }
 
-/// Skeleton-free: the nearest compact blob (between 30 and 900 cm² at its depth) is the hand.
+/// Skeleton-free: the hands are the extremities nearest the camera. The foreground (in front of
+/// the background when one is given) splits into depth-continuous components; each component's
+/// nearest point seeds a hand region: the pixels of the component within `roi_m / 2` of it
+/// (laterally) and within the depth band behind it. A region between 30 and 900 cm² is a hand
+/// (a table, a wall or the torso fills far more). Up to two extremities per component (the
+/// second at least `roi_m` from the first, so two pointing arms joined through the body both
+/// count); the nearest hand and the next one within [`SECOND_HAND_M`] behind it are returned,
+/// left to right in the image, so with the operator facing the camera the first is their right
+/// hand. Where the region was cut out of a larger component the arm leaves it there, which gives
+/// the wrist direction; an isolated blob uses its principal axis.
 fn detect_blob(
     frame: &Frame,
     k: &Intrinsics,
     p: &HandParams,
     bg: Option<&[u16]>,
-) -> Option<HandDetection> {
+) -> Vec<HandDetection> {
     let (w, h) = (k.width as usize, k.height as usize);
-    // With a background, only what stands in front of it can be the hand.
+    let n = w * h;
     let margin = (p.bg_margin_m * 1000.0) as i32;
+    let depth = &frame.depth;
     let fg = |i: usize| {
-        frame.depth[i] > 0
-            && bg.is_none_or(|b| b[i] == 0 || (frame.depth[i] as i32) < b[i] as i32 - margin)
+        depth[i] > 0 && bg.is_none_or(|b| b[i] == 0 || (depth[i] as i32) < b[i] as i32 - margin)
     };
-    let mut valid: Vec<u16> = (0..frame.depth.len())
-        .filter(|&i| fg(i))
-        .map(|i| frame.depth[i])
-        .collect();
-    if valid.len() < 50 {
-        return None;
-    }
-    valid.sort_unstable();
-    // Try successively deeper starting depths so a few noisy near pixels do not hide the hand.
-    for q in [0.002, 0.01, 0.03, 0.08] {
-        let z0 = valid[((valid.len() as f64 * q) as usize).min(valid.len() - 1)] as f64 / 1000.0;
-        let band = |i: usize| {
-            fg(i) && (frame.depth[i] as f64 / 1000.0) <= z0 + p.band_front_m + p.band_back_m
-        };
-        let mut seen = vec![false; w * h];
-        let mut best: Option<(f64, Vec<usize>)> = None;
-        for s in 0..w * h {
-            if seen[s] || !band(s) {
-                continue;
-            }
-            let mut comp = vec![s];
-            seen[s] = true;
-            let mut j = 0;
-            while j < comp.len() {
-                let i = comp[j];
-                j += 1;
-                let (x, y) = (i % w, i / w);
-                for (dx, dy) in [(-1i64, 0i64), (1, 0), (0, -1), (0, 1)] {
-                    let (xx, yy) = (x as i64 + dx, y as i64 + dy);
-                    if xx < 0 || yy < 0 || xx as usize >= w || yy as usize >= h {
-                        continue;
-                    }
-                    let ni = yy as usize * w + xx as usize;
-                    if !seen[ni] && band(ni) {
-                        seen[ni] = true;
-                        comp.push(ni);
-                    }
+    let back = if bg.is_some() {
+        p.band_back_bg_m
+    } else {
+        p.band_back_m
+    };
+    let neighbours = |i: usize| {
+        let (x, y) = (i % w, i / w);
+        [
+            (x > 0).then(|| i - 1),
+            (x + 1 < w).then(|| i + 1),
+            (y > 0).then(|| i - w),
+            (y + 1 < h).then(|| i + w),
+        ]
+        .into_iter()
+        .flatten()
+    };
+    // Depth-continuous components (neighbours within 3 cm).
+    let mut comp_of = vec![u32::MAX; n];
+    let mut comps: Vec<Vec<usize>> = Vec::new();
+    for s in 0..n {
+        if comp_of[s] != u32::MAX || !fg(s) {
+            continue;
+        }
+        let id = comps.len() as u32;
+        let mut c = vec![s];
+        comp_of[s] = id;
+        let mut j = 0;
+        while j < c.len() {
+            let i = c[j];
+            j += 1;
+            for ni in neighbours(i) {
+                if comp_of[ni] == u32::MAX
+                    && fg(ni)
+                    && (depth[ni] as i32 - depth[i] as i32).abs() <= CONTINUITY_MM
+                {
+                    comp_of[ni] = id;
+                    c.push(ni);
                 }
             }
-            let zm = comp.iter().map(|&i| frame.depth[i] as f64).sum::<f64>()
-                / comp.len() as f64
-                / 1000.0;
-            let area_cm2 = comp.len() as f64 * (zm / k.fx) * (zm / k.fy) * 1e4;
-            if (30.0..=900.0).contains(&area_cm2) && best.as_ref().is_none_or(|b| zm < b.0) {
-                best = Some((zm, comp));
+        }
+        comps.push(c);
+    }
+    let area_cm2 = |len: usize, z: f64| len as f64 * (z / k.fx) * (z / k.fy) * 1e4;
+    // (nearest depth, region, cut pixels) per hand candidate.
+    let mut cands: Vec<(f64, Vec<usize>, Vec<usize>)> = Vec::new();
+    let mut in_region = vec![false; n];
+    for (id, c) in comps.iter().enumerate() {
+        let zc = depth[c[0]] as f64 / 1000.0;
+        if area_cm2(c.len(), zc) < 30.0 {
+            continue;
+        }
+        let mut seeds: Vec<usize> = Vec::new();
+        for _ in 0..2 {
+            // The nearest pixel of the component away from the earlier seeds.
+            let far_from_seeds = |i: usize| {
+                seeds.iter().all(|&s| {
+                    let zs = depth[s] as f64 / 1000.0;
+                    let r = p.roi_m * k.fx / zs;
+                    let (dx, dy) = (
+                        (i % w) as f64 - (s % w) as f64,
+                        (i / w) as f64 - (s / w) as f64,
+                    );
+                    dx * dx + dy * dy > r * r
+                })
+            };
+            // A seed needs neighbours at its depth: a lone noisy pixel is no extremity.
+            let supported = |i: usize| {
+                let (x, y) = ((i % w) as i64, (i / w) as i64);
+                let mut m = 0;
+                for dy in -1..=1i64 {
+                    for dx in -1..=1i64 {
+                        let (xx, yy) = (x + dx, y + dy);
+                        if (dx, dy) != (0, 0)
+                            && xx >= 0
+                            && yy >= 0
+                            && (xx as usize) < w
+                            && (yy as usize) < h
+                        {
+                            let j = yy as usize * w + xx as usize;
+                            m += (comp_of[j] == id as u32
+                                && (depth[j] as i32 - depth[i] as i32).abs() <= 20)
+                                as usize;
+                        }
+                    }
+                }
+                m >= 5
+            };
+            let Some(&s) = c
+                .iter()
+                .filter(|&&i| far_from_seeds(i) && supported(i))
+                .min_by_key(|&&i| depth[i])
+            else {
+                break;
+            };
+            seeds.push(s);
+            let z0 = depth[s] as f64 / 1000.0;
+            let r = p.roi_m * 0.5 * k.fx / z0;
+            let (sx, sy) = ((s % w) as f64, (s / w) as f64);
+            let zmax = ((z0 + back) * 1000.0) as i32;
+            let inside = |i: usize| {
+                let (dx, dy) = ((i % w) as f64 - sx, (i / w) as f64 - sy);
+                dx * dx + dy * dy <= r * r && (depth[i] as i32) <= zmax
+            };
+            let mut region = vec![s];
+            in_region[s] = true;
+            let mut cut = Vec::new();
+            let mut j = 0;
+            while j < region.len() {
+                let i = region[j];
+                j += 1;
+                let mut at_cut = false;
+                for ni in neighbours(i) {
+                    if comp_of[ni] != id as u32 || in_region[ni] {
+                        continue;
+                    }
+                    if inside(ni) {
+                        in_region[ni] = true;
+                        region.push(ni);
+                    } else {
+                        at_cut = true;
+                    }
+                }
+                if at_cut {
+                    cut.push(i);
+                }
+            }
+            for &i in &region {
+                in_region[i] = false;
+            }
+            if (30.0..=900.0).contains(&area_cm2(region.len(), z0)) {
+                cands.push((z0, region, cut));
             }
         }
-        if let Some((_, comp)) = best {
-            let (mut x0, mut y0, mut x1, mut y1) = (w, h, 0, 0);
-            for &i in &comp {
-                x0 = x0.min(i % w);
-                y0 = y0.min(i / w);
-                x1 = x1.max(i % w);
-                y1 = y1.max(i / w);
-            }
-            let (x0, y0) = (x0.saturating_sub(2), y0.saturating_sub(2));
-            let (x1, y1) = ((x1 + 2).min(w - 1), (y1 + 2).min(h - 1));
-            let roi = Roi {
-                x0,
-                y0,
-                w: x1 - x0 + 1,
-                h: y1 - y0 + 1,
-            };
-            let mut mask = vec![false; roi.w * roi.h];
-            for &i in &comp {
-                mask[(i / w - y0) * roi.w + (i % w - x0)] = true;
-            }
-            // Wrist direction from the blob's principal axis, pointing away from the image
-            // border it touches (the arm leaves the picture there), else from the narrower end
-            // (the forearm) toward the wider one (the hand with its spread fingers).
+    }
+    cands.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let Some(z_near) = cands.first().map(|c| c.0) else {
+        return Vec::new();
+    };
+    cands.retain(|c| c.0 <= z_near + SECOND_HAND_M);
+    cands.truncate(2);
+    let mut out = Vec::new();
+    for (_, comp, cut) in cands {
+        let (mut x0, mut y0, mut x1, mut y1) = (w, h, 0, 0);
+        for &i in &comp {
+            x0 = x0.min(i % w);
+            y0 = y0.min(i / w);
+            x1 = x1.max(i % w);
+            y1 = y1.max(i / w);
+        }
+        let (x0, y0) = (x0.saturating_sub(2), y0.saturating_sub(2));
+        let (x1, y1) = ((x1 + 2).min(w - 1), (y1 + 2).min(h - 1));
+        let roi = Roi {
+            x0,
+            y0,
+            w: x1 - x0 + 1,
+            h: y1 - y0 + 1,
+        };
+        let mut mask = vec![false; roi.w * roi.h];
+        for &i in &comp {
+            mask[(i / w - y0) * roi.w + (i % w - x0)] = true;
+        }
+        let centroid = |v: &[usize]| {
+            let m = v.len().max(1) as f64;
+            (
+                v.iter().map(|&i| (i % w) as f64).sum::<f64>() / m,
+                v.iter().map(|&i| (i / w) as f64).sum::<f64>() / m,
+            )
+        };
+        // Wrist direction: from where the arm was cut off toward the region's centre; else the
+        // principal axis, pointing away from the image border the blob touches (the arm leaves
+        // the picture there), else from the narrower end (the forearm) toward the wider one.
+        let (cx, cy) = centroid(&comp);
+        let wd = if cut.len() >= 3 {
+            let (ux, uy) = centroid(&cut);
+            let l = (cx - ux).hypot(cy - uy);
+            (l > 1.0).then(|| [(cx - ux) / l, (cy - uy) / l])
+        } else {
+            None
+        };
+        let wd = wd.unwrap_or_else(|| {
             let touches = comp
                 .iter()
                 .any(|&i| i % w == 0 || i / w == 0 || i % w == w - 1 || i / w == h - 1);
-            let mut wd = principal_dir(&mask, roi.w, roi.h, (roi.w as f64 / 2.0, 0.0));
-            if !touches {
-                wd = narrow_to_wide(&mask, roi.w, wd);
+            let d = principal_dir(&mask, roi.w, roi.h, (roi.w as f64 / 2.0, 0.0));
+            if touches {
+                d
+            } else {
+                narrow_to_wide(&mask, roi.w, d)
             }
-            return analyse(
-                frame,
-                k,
-                p,
-                HandSource::Blob,
-                &roi,
-                mask,
-                Some(WristHint::Dir(wd)),
-            );
+        });
+        out.extend(analyse(
+            frame,
+            k,
+            p,
+            HandSource::Blob,
+            &roi,
+            mask,
+            Some(WristHint::Dir(wd)),
+        ));
+    }
+    // The other hand has a palm of about the same size; clutter behind the hand rarely does.
+    if let [a, b] = out.as_slice() {
+        let ratio = b.palm_r_m / a.palm_r_m.max(1e-6);
+        if !(1.0 / SECOND_HAND_PALM_RATIO..=SECOND_HAND_PALM_RATIO).contains(&ratio) {
+            out.truncate(1);
         }
     }
-    None
+    out.sort_by(|a, b| a.palm.cx.total_cmp(&b.palm.cx));
+    out
 }
+
+/// Without a skeleton, neighbouring pixels within this depth step belong to one surface, mm.
+const CONTINUITY_MM: i32 = 70;
+
+/// Without a skeleton, a second blob counts as the other hand when it is at most this much
+/// farther than the nearest, metres, and its palm radius is within this factor of the first's.
+pub const SECOND_HAND_M: f64 = 0.20;
+pub const SECOND_HAND_PALM_RATIO: f64 = 1.45;
 
 #[cfg(test)]
 mod tests {

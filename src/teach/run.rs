@@ -243,15 +243,30 @@ impl Teacher {
                 let k = self.k;
                 let nf = self.normal_frame()?;
                 // The fingertip's own pixel when the finger is at the surface; the pointing ray's
-                // surface pixel when it is held away from it (more than 4 cm in front).
+                // surface pixel when it is held away from it: more than 4 cm in front of the
+                // surface behind the tip, unless the ray meets a surface farther from the tip
+                // than that one (a finger steeply onto a face, where the palm → tip ray skims
+                // past it), up to 10 cm.
                 let (u, v) = (tip_px[0].round() as i64, tip_px[1].round() as i64);
-                let inside = u >= 0 && v >= 0 && (u as u32) < k.width && (v as u32) < k.height;
-                let zs = if inside {
-                    nf.depth_mm[(v as u32 * k.width + u as u32) as usize] as f64 / 1000.0
-                } else {
-                    0.0
+                let depth_at = |u: i64, v: i64| -> f64 {
+                    if u >= 0 && v >= 0 && (u as u32) < k.width && (v as u32) < k.height {
+                        nf.depth_mm[(v as u32 * k.width + u as u32) as usize] as f64 / 1000.0
+                    } else {
+                        0.0
+                    }
                 };
-                let away = zs == 0.0 || zs - tip_p[2] > 0.04;
+                let zs = depth_at(u, v);
+                let behind = zs - tip_p[2];
+                let ray_gap = pointed_px.and_then(|q| {
+                    let z = depth_at(q[0].round() as i64, q[1].round() as i64);
+                    (z > 0.0).then(|| {
+                        let s = k.deproject(q[0], q[1], z);
+                        let d: f64 = (0..3).map(|i| (s[i] - tip_p[i]).powi(2)).sum();
+                        d.sqrt()
+                    })
+                });
+                let away = zs == 0.0
+                    || (behind > 0.04 && (behind > 0.10 || ray_gap.is_some_and(|g| g < behind)));
                 let seed_px = match (away, pointed_px) {
                     (true, Some(p)) => p,
                     _ => tip_px,
