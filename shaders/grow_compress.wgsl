@@ -1,10 +1,12 @@
 // pointpath.grow_compress — path compression after the merge: every candidate's label becomes
-// its component's root (the component's smallest pixel index).
+// its component's root (the component's smallest pixel index). Used for plain connected
+// components (`GpuGrower::label_components`); inside the grow loop the reduce compresses.
 //
 // Inputs:  @group(0) @binding(0) params: GrowParams (uniform)
 //          @group(0) @binding(1) state: GrowState   (read) — done flag
 // In/out:  @group(0) @binding(2) labels: array<atomic<u32>>
-// Dispatch: 1D over pixels, workgroups of 256; skipped once state.done is set.
+// Dispatch: 1D over params.rect, PX consecutive pixels of a row per invocation, workgroups of
+// 256; skipped once state.done is set.
 // CPU reference: src/cpu/grow.rs `label_components`. Indices clamped as in grow_merge.wgsl.
 // GrowParams and GrowState come from grow_common.wgsl.
 
@@ -14,21 +16,24 @@
 
 @compute @workgroup_size(256, 1, 1)
 fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
-    let i = gid.x;
     let last = params.width * params.height - 1u;
-    if (i > last || state.done != 0u) {
+    let s = strip(gid.x, params.rect);
+    if (s.x >= params.rect.w || state.done != 0u) {
         return;
     }
-    if (atomicLoad(&labels[i]) == 0xffffffffu) {
-        return;
-    }
-    var r = i;
-    loop {
-        let p = min(atomicLoad(&labels[r]), last);
-        if (p == r) {
-            break;
+    for (var x = s.y; x < s.z; x = x + 1u) {
+        let i = s.x * params.width + x;
+        if (atomicLoad(&labels[i]) == 0xffffffffu) {
+            continue;
         }
-        r = p;
+        var r = i;
+        loop {
+            let p = min(atomicLoad(&labels[r]), last);
+            if (p == r) {
+                break;
+            }
+            r = p;
+        }
+        atomicStore(&labels[i], r);
     }
-    atomicStore(&labels[i], r);
 }

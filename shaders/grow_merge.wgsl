@@ -7,7 +7,8 @@
 //          @group(0) @binding(1) state: GrowState   (read) — done flag
 // In/out:  @group(0) @binding(2) labels: array<atomic<u32>> — parent pointers; 0xffffffff = not a
 //                                candidate (never changes here)
-// Dispatch: 1D over pixels, workgroups of 256; skipped once state.done is set.
+// Dispatch: 1D over params.rect (labels outside it are 0xffffffff), PX consecutive pixels of a
+// row per invocation, workgroups of 256; skipped once state.done is set.
 // CPU reference: src/cpu/grow.rs `label_components`. Indices: every followed pointer is a pixel
 // index (labels start as own indices and only take other pixels' roots); they are clamped anyway.
 // GrowParams and GrowState come from grow_common.wgsl.
@@ -55,18 +56,21 @@ fn unite(a0: u32, b0: u32) {
 
 @compute @workgroup_size(256, 1, 1)
 fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
-    let i = gid.x;
     let w = params.width;
-    if (i >= w * params.height || state.done != 0u) {
+    let s = strip(gid.x, params.rect);
+    if (s.x >= params.rect.w || state.done != 0u) {
         return;
     }
-    if (atomicLoad(&labels[i]) == 0xffffffffu) {
-        return;
-    }
-    if (i % w > 0u && atomicLoad(&labels[i - 1u]) != 0xffffffffu) {
-        unite(i, i - 1u);
-    }
-    if (i >= w && atomicLoad(&labels[i - w]) != 0xffffffffu) {
-        unite(i, i - w);
+    for (var x = s.y; x < s.z; x = x + 1u) {
+        let i = s.x * w + x;
+        if (atomicLoad(&labels[i]) == 0xffffffffu) {
+            continue;
+        }
+        if (x > 0u && atomicLoad(&labels[i - 1u]) != 0xffffffffu) {
+            unite(i, i - 1u);
+        }
+        if (s.x > 0u && atomicLoad(&labels[i - w]) != 0xffffffffu) {
+            unite(i, i - w);
+        }
     }
 }

@@ -187,10 +187,15 @@ pub struct GrowUniform {
     pub cos_max: f32,
     /// Largest distance from the plane, metres.
     pub max_dist: f32,
-    /// Padding to 16 bytes.
-    pub _pad0: f32,
-    /// Padding.
-    pub _pad1: f32,
+    /// GPU only: the reduce's 4096-pixel blocks `block0..block1` (those covering `rect`).
+    pub block0: u32,
+    pub block1: u32,
+    /// GPU only: the rectangle (x0, y0, x1, y1; ends exclusive) this iteration examines; every
+    /// label outside it is `NO_LABEL`.
+    pub rect: [u32; 4],
+    /// GPU only: the rectangle the mask writes (it holds `rect` and the previous iteration's, so
+    /// labels left outside the new `rect` are cleared).
+    pub outer: [u32; 4],
 }
 
 /// `shaders/grow_*.wgsl` `GrowState` (storage buffer, updated by grow_finalize.wgsl).
@@ -205,10 +210,14 @@ pub struct GrowState {
     pub done: u32,
     /// Iterations run.
     pub iter: u32,
-    /// Padding.
-    pub _pad: u32,
+    /// GPU only: 1 when the last iteration's region reached the border of its rectangle (it
+    /// may continue outside): nothing was committed and the iteration must run on the whole
+    /// image.
+    pub retry: u32,
     /// Region size after each iteration.
     pub counts: [u32; 16],
+    /// GPU only: the last iteration's region bounding box (x0, y0, x1, y1; ends inclusive).
+    pub bbox: [u32; 4],
 }
 
 /// Label of a pixel that is not a candidate.

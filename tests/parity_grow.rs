@@ -112,3 +112,119 @@ fn full_grow_agrees_on_rendered_scenes() {
         }
     }
 }
+
+/// A flat wall at z = 1 m facing the camera, valid where `mask` holds: every plane quantity is
+/// exact in f32 (normals (0, 0, −1), distances 0), so the GPU and CPU growers must give the very
+/// same region, pixel for pixel.
+fn flat_frame(w: u32, h: u32, mask: &[bool]) -> pointpath::plane::NormalFrame {
+    let k = pointpath::frame::Intrinsics {
+        width: w,
+        height: h,
+        fx: 365.0,
+        fy: 365.0,
+        cx: w as f64 / 2.0,
+        cy: h as f64 / 2.0,
+    };
+    let n = (w * h) as usize;
+    let mut nf = pointpath::plane::NormalFrame {
+        k,
+        depth_mm: vec![0.0; n],
+        vertices: vec![[0.0; 4]; n],
+        normals: vec![[0.0; 4]; n],
+    };
+    for i in 0..n {
+        if mask[i] {
+            let (u, v) = ((i % w as usize) as f64, (i / w as usize) as f64);
+            nf.depth_mm[i] = 1000.0;
+            nf.vertices[i] = [
+                ((u - k.cx) / k.fx) as f32,
+                ((v - k.cy) / k.fy) as f32,
+                1.0,
+                1.0,
+            ];
+            nf.normals[i] = [0.0, 0.0, -1.0, 1.0];
+        }
+    }
+    nf
+}
+
+#[test]
+fn rectangle_growth_gives_the_whole_image_region_exactly() {
+    // The GPU grower works on a rectangle around the seed, then around the last region, and
+    // reruns an iteration on the whole image when the region reaches the rectangle's side.
+    // Snakes and near-percolating noise make regions that leave every rectangle.
+    let ctx = common::gpu();
+    let (w, h) = (512u32, 424u32);
+    let mut g = GpuGrower::new(ctx.clone(), w, h).unwrap();
+    let p = GrowParams {
+        min_pixels: 1,
+        ..GrowParams::default()
+    };
+    let mut beyond_first = 0;
+    for (seed, density) in [(11u64, 0.62), (12, 0.66), (13, 0.3), (14, 0.9), (15, 0.595)] {
+        let mask = random_mask(w as usize, h as usize, seed, density);
+        let nf = flat_frame(w, h, &mask);
+        g.upload(&nf).unwrap();
+        // Seeds: a pixel of the largest component, and one of a small component.
+        let mut cl: Vec<u32> = mask
+            .iter()
+            .enumerate()
+            .map(|(i, &m)| if m { i as u32 } else { NO_LABEL })
+            .collect();
+        cpu_grow::label_components(&mut cl, w as usize, h as usize);
+        let mut sizes = std::collections::HashMap::new();
+        for &l in cl.iter().filter(|&&l| l != NO_LABEL) {
+            *sizes.entry(l).or_insert(0usize) += 1;
+        }
+        let big = *sizes
+            .iter()
+            .max_by_key(|(l, n)| (**n, std::cmp::Reverse(**l)))
+            .unwrap()
+            .0;
+        let small = sizes
+            .iter()
+            .filter(|(_, n)| **n >= 3)
+            .min_by_key(|(l, n)| (**n, **l))
+            .map(|(l, _)| *l);
+        for root in std::iter::once(big).chain(small) {
+            // The component's middle pixel (in index order) as the seed.
+            let members: Vec<usize> = (0..cl.len()).filter(|&i| cl[i] == root).collect();
+            let s = members[members.len() / 2];
+            let (u, v) = ((s % w as usize) as i64, (s / w as usize) as i64);
+            let (cpu, gpu) = match (
+                grow_parallel(&nf, u, v, &p, None),
+                grow_parallel(&nf, u, v, &p, Some(&mut g)),
+            ) {
+                (Ok(c), Ok(g)) => (c, g),
+                (Err(a), Err(b)) => {
+                    assert_eq!(a.to_string(), b.to_string());
+                    continue;
+                }
+                (a, b) => panic!(
+                    "seed {seed} ({u},{v}): cpu {:?} vs gpu {:?}",
+                    a.err(),
+                    b.err()
+                ),
+            };
+            let diff = cpu
+                .mask
+                .iter()
+                .zip(&gpu.mask)
+                .filter(|(a, b)| a != b)
+                .count();
+            assert_eq!(diff, 0, "seed {seed} ({u},{v}): {diff} pixels differ");
+            assert_eq!(cpu.plane.normal, gpu.plane.normal);
+            assert_eq!(cpu.plane.d, gpu.plane.d);
+            let (x0, x1) = members.iter().fold((usize::MAX, 0), |(a, b), &i| {
+                (a.min(i % w as usize), b.max(i % w as usize))
+            });
+            if (x1 - x0) as u32 > 2 * pointpath::gpu::grow::FIRST_HALF {
+                beyond_first += 1;
+            }
+        }
+    }
+    assert!(
+        beyond_first >= 2,
+        "only {beyond_first} regions left the first rectangle"
+    );
+}

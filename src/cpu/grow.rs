@@ -108,18 +108,15 @@ pub fn reduce(p: &GrowUniform, nf: &NormalFrame, labels: &[u32], partials: &mut 
             sn[l] = a;
             sp[l] = b;
         }
-        let mut s = 128;
-        while s > 0 {
-            for l in 0..s {
-                for c in 0..4 {
-                    sn[l][c] += sn[l + s][c];
-                    sp[l][c] += sp[l + s][c];
-                }
+        let (mut tn, mut tp) = ([0f32; 4], [0f32; 4]);
+        for l in 0..256 {
+            for c in 0..4 {
+                tn[c] += sn[l][c];
+                tp[c] += sp[l][c];
             }
-            s >>= 1;
         }
-        partials.push(sn[0]);
-        partials.push(sp[0]);
+        partials.push(tn);
+        partials.push(tp);
     }
 }
 

@@ -1,6 +1,9 @@
-//! Host side of `shaders/grow_*.wgsl`: the parallel plane grower. One submission runs up to
-//! `max_iters` × (mask → merge → compress → reduce → finalize); converged iterations skip their
-//! work on the GPU, so there is no per-iteration readback.
+//! Host side of `shaders/grow_*.wgsl`: the parallel plane grower. Each iteration (mask → merge
+//! → reduce-with-compression → finalize) is one submission over a rectangle: the first around
+//! the seed, then the last region's bounding box plus a margin. When a region reaches a side of
+//! its rectangle the iteration is rerun on the whole image, so the result is the whole-image
+//! fixed point of the CPU reference; the rectangle only saves the work (and memory traffic)
+//! outside it. Only the small state is read back between iterations.
 
 use super::{GpuContext, GpuError};
 use crate::params::{GrowState, GrowUniform};
@@ -14,6 +17,29 @@ const MERGE: &str = include_str!("../../shaders/grow_merge.wgsl");
 const COMPRESS: &str = include_str!("../../shaders/grow_compress.wgsl");
 const REDUCE: &str = include_str!("../../shaders/grow_reduce.wgsl");
 const FINALIZE: &str = include_str!("../../shaders/grow_finalize.wgsl");
+
+/// Pixels per invocation of the per-pixel stages (`PX` in grow_common.wgsl).
+pub const PX: u32 = 8;
+
+/// Half the side of the first iteration's rectangle around the seed, pixels.
+pub const FIRST_HALF: u32 = 96;
+/// Margin around the last region's bounding box for the next rectangle, pixels.
+pub const MARGIN: u32 = 12;
+
+/// Invocations covering rectangle `r` (x0, y0, x1, y1) in runs of PX pixels of a row.
+fn strips(r: [u32; 4]) -> u32 {
+    r[2].saturating_sub(r[0]).div_ceil(PX) * r[3].saturating_sub(r[1])
+}
+
+/// The rectangle holding both.
+fn union(a: [u32; 4], b: [u32; 4]) -> [u32; 4] {
+    [
+        a[0].min(b[0]),
+        a[1].min(b[1]),
+        a[2].max(b[2]),
+        a[3].max(b[3]),
+    ]
+}
 
 fn with_common(src: &str) -> String {
     format!("{COMMON}\n{src}")
@@ -33,6 +59,12 @@ pub struct GpuGrower {
     normals: wgpu::Buffer,
     state: wgpu::Buffer,
     labels: wgpu::Buffer,
+    /// The reduce → finalize bounding box (bound in the bind groups only).
+    _bbox: wgpu::Buffer,
+    /// What the uniform holds (the dispatch sizes follow its rectangles).
+    cur: GrowUniform,
+    /// Every label outside this rectangle is NO_LABEL (the whole image until a grow has run).
+    dirty: [u32; 4],
     st_labels: wgpu::Buffer,
     st_state: wgpu::Buffer,
     bg: [wgpu::BindGroup; 5],
@@ -48,8 +80,11 @@ impl GpuGrower {
         let l_mask = ctx.layout("pointpath.grow_mask", &[true, true, true, false]);
         let l_merge = ctx.layout("pointpath.grow_merge", &[true, false]);
         let l_compress = ctx.layout("pointpath.grow_compress", &[true, false]);
-        let l_reduce = ctx.layout("pointpath.grow_reduce", &[true, true, true, true, false]);
-        let l_final = ctx.layout("pointpath.grow_finalize", &[true, false]);
+        let l_reduce = ctx.layout(
+            "pointpath.grow_reduce",
+            &[true, true, true, false, false, false],
+        );
+        let l_final = ctx.layout("pointpath.grow_finalize", &[true, false, false]);
         let mask =
             ctx.compute_pipeline("pointpath.grow_mask", &with_common(MASK), &l_mask, false)?;
         let merge =
@@ -80,6 +115,9 @@ impl GpuGrower {
             std::mem::size_of::<GrowState>() as u64,
         );
         let labels = ctx.storage("pointpath.grow.labels", n as u64 * 4);
+        let bbox = ctx.storage("pointpath.grow.bbox", 16);
+        ctx.queue
+            .write_buffer(&bbox, 0, bytemuck::cast_slice(&[u32::MAX, u32::MAX, 0, 0]));
         let partials = ctx.storage("pointpath.grow.partials", n.div_ceil(4096) as u64 * 32);
         let st_labels = ctx.staging("pointpath.grow.labels.readback", n as u64 * 4);
         let st_state = ctx.staging(
@@ -105,12 +143,14 @@ impl GpuGrower {
             ctx.bind(
                 "pointpath.grow_reduce",
                 &l_reduce,
-                &[&uniform, &vertices, &normals, &state, &labels, &partials],
+                &[
+                    &uniform, &vertices, &normals, &state, &labels, &partials, &bbox,
+                ],
             ),
             ctx.bind(
                 "pointpath.grow_finalize",
                 &l_final,
-                &[&uniform, &partials, &state],
+                &[&uniform, &partials, &state, &bbox],
             ),
         ];
         ctx.take_errors("grow pipeline creation")?;
@@ -127,6 +167,9 @@ impl GpuGrower {
             normals,
             state,
             labels,
+            _bbox: bbox,
+            cur: GrowUniform::default(),
+            dirty: [0, 0, width, height],
             st_labels,
             st_state,
             bg,
@@ -157,8 +200,7 @@ impl GpuGrower {
         Ok(())
     }
 
-    /// Records pass `k` (0 mask, 1 merge, 2 compress, 3 reduce, 4 finalize) with its workgroup
-    /// count: 256 pixels a group, 4096 for the reduce, one group for the finalize.
+    /// Records pass `k` (0 mask, 1 merge, 2 compress, 3 reduce, 4 finalize).
     fn pass(&self, pass: &mut wgpu::ComputePass<'_>, k: usize) {
         let pipes = [
             &self.mask,
@@ -167,10 +209,12 @@ impl GpuGrower {
             &self.reduce,
             &self.finalize,
         ];
+        let u = &self.cur;
         let groups = match k {
-            3 => (self.n as u32).div_ceil(4096),
+            0 => strips(u.outer).div_ceil(256),
+            3 => u.block1 - u.block0,
             4 => 1,
-            _ => (self.n as u32).div_ceil(256),
+            _ => strips(u.rect).div_ceil(256),
         };
         pass.set_pipeline(pipes[k]);
         pass.set_bind_group(0, &self.bg[k], &[]);
@@ -195,10 +239,27 @@ impl GpuGrower {
         enc
     }
 
-    fn set_inputs(&self, p: &GrowUniform, init: &GrowState) {
+    /// Sets the uniform to `p` over `rect`, the mask writing `outer`.
+    fn set_rect(&mut self, p: &GrowUniform, rect: [u32; 4], outer: [u32; 4]) {
+        let w = self.width;
+        let mut u = *p;
+        u.rect = rect;
+        u.outer = outer;
+        u.block0 = rect[1] * w / 4096;
+        u.block1 = (rect[3] * w).div_ceil(4096).max(u.block0);
         self.ctx
             .queue
-            .write_buffer(&self.uniform, 0, bytemuck::bytes_of(p));
+            .write_buffer(&self.uniform, 0, bytemuck::bytes_of(&u));
+        self.cur = u;
+    }
+
+    fn full(&self) -> [u32; 4] {
+        [0, 0, self.width, self.height]
+    }
+
+    fn set_inputs(&mut self, p: &GrowUniform, init: &GrowState) {
+        let full = self.full();
+        self.set_rect(p, full, full);
         self.ctx
             .queue
             .write_buffer(&self.state, 0, bytemuck::bytes_of(init));
@@ -210,16 +271,84 @@ impl GpuGrower {
         p: &GrowUniform,
         init: GrowState,
     ) -> Result<(&[u32], GrowState), GpuError> {
-        self.set_inputs(p, &init);
-        let iters = p.max_iters.clamp(1, 16) as usize;
-        let enc = self.record("pointpath.grow", (0..iters).flat_map(|_| 0..5));
-        self.read(enc)
+        self.ctx
+            .queue
+            .write_buffer(&self.state, 0, bytemuck::bytes_of(&init));
+        let (w, h) = (self.width, self.height);
+        let full = self.full();
+        let (sx, sy) = (p.seed % w.max(1), p.seed / w.max(1));
+        let mut rect = [
+            sx.saturating_sub(FIRST_HALF),
+            sy.saturating_sub(FIRST_HALF),
+            (sx + FIRST_HALF + 1).min(w),
+            (sy + FIRST_HALF + 1).min(h),
+        ];
+        // Every label outside `rect` must be NO_LABEL: the first mask also clears what the last
+        // grow left.
+        let mut outer = union(rect, self.dirty);
+        self.dirty = full;
+        let iters = p.max_iters.clamp(1, 16);
+        let mut st = init;
+        // Each iteration runs once, or twice when its region reached its rectangle's side. Each
+        // submission also copies out the state and the rectangle's rows of labels (all others
+        // are NO_LABEL), so the last one needs no extra round trip.
+        for _ in 0..2 * iters {
+            self.set_rect(p, rect, outer);
+            let rows = (rect[1] as usize * w as usize)..(rect[3] as usize * w as usize);
+            let mut enc = self.record("pointpath.grow", [0, 1, 3, 4]);
+            enc.copy_buffer_to_buffer(
+                &self.state,
+                0,
+                &self.st_state,
+                0,
+                std::mem::size_of::<GrowState>() as u64,
+            );
+            enc.copy_buffer_to_buffer(
+                &self.labels,
+                rows.start as u64 * 4,
+                &self.st_labels,
+                0,
+                rows.len() as u64 * 4,
+            );
+            self.ctx.submit_and_wait(enc.finish())?;
+            self.ctx.read_back(&mut [
+                (&self.st_state, bytemuck::bytes_of_mut(&mut st)),
+                (
+                    &self.st_labels,
+                    bytemuck::cast_slice_mut(&mut self.out_labels[rows.clone()]),
+                ),
+            ])?;
+            if st.done != 0 {
+                self.dirty = rect;
+                self.out_labels[..rows.start].fill(crate::params::NO_LABEL);
+                self.out_labels[rows.end..].fill(crate::params::NO_LABEL);
+                return Ok((&self.out_labels, st));
+            }
+            let next = if st.retry != 0 {
+                full
+            } else {
+                let b = st.bbox;
+                [
+                    b[0].saturating_sub(MARGIN),
+                    b[1].saturating_sub(MARGIN),
+                    (b[2] + MARGIN + 1).min(w),
+                    (b[3] + MARGIN + 1).min(h),
+                ]
+            };
+            outer = union(rect, next);
+            rect = next;
+        }
+        Err(GpuError::Validation {
+            stage: "grow".into(),
+            msg: format!("no convergence flag after {} submissions", 2 * iters),
+        })
     }
 
     /// Wall time (ms) of each pass alone — mask, merge, compress, reduce, finalize — after a grow
     /// set them up, each as 10 dispatches in one submission (benchmarks: where the time goes).
     pub fn time_passes(&mut self, p: &GrowUniform, init: GrowState) -> Result<[f64; 5], GpuError> {
         let mut out = [0.0; 5];
+        self.dirty = self.full();
         for (k, out_k) in out.iter_mut().enumerate() {
             self.set_inputs(p, &init);
             // Put the labels into their post-merge state first, so every pass sees real data.
@@ -250,6 +379,7 @@ impl GpuGrower {
         self.ctx
             .queue
             .write_buffer(&self.labels, 0, bytemuck::cast_slice(&labels));
+        self.dirty = self.full();
         let enc = self.record("pointpath.grow.components", [1, 2]);
         Ok(self.read(enc)?.0)
     }

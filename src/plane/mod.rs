@@ -214,20 +214,26 @@ pub fn grow_parallel(
         plane: [n0[0] as f32, n0[1] as f32, n0[2] as f32, plane0.d as f32],
         ..Default::default()
     };
-    let (labels, st) = match gpu {
+    // The seed's component of the final labels.
+    let region = |labels: &[u32]| -> Vec<bool> {
+        let root = crate::cpu::grow::seed_root(&uni, labels);
+        labels
+            .iter()
+            .map(|&l| root != NO_LABEL && l == root)
+            .collect()
+    };
+    let (mask, st) = match gpu {
         Some(g) => {
             let (l, s) = g
                 .grow(&uni, init)
                 .map_err(|e| PlaneError::Fit(e.to_string()))?;
-            (l.to_vec(), s)
+            (region(l), s)
         }
-        None => crate::cpu::grow::grow(&uni, nf, init),
+        None => {
+            let (l, s) = crate::cpu::grow::grow(&uni, nf, init);
+            (region(&l), s)
+        }
     };
-    let root = crate::cpu::grow::seed_root(&uni, &labels);
-    let mask: Vec<bool> = labels
-        .iter()
-        .map(|&l| root != NO_LABEL && l == root)
-        .collect();
     let pixels = mask.iter().filter(|&&m| m).count();
     let (uu, vv) = (u as u32, v as u32);
     if pixels < p.min_pixels {
@@ -257,7 +263,14 @@ pub fn grow_parallel(
 
 /// Pixels outside `mask` with a 4-neighbour inside it (the region's rejected border).
 pub fn outer_boundary(mask: &[bool], w: usize, h: usize) -> Vec<usize> {
-    (0..w * h)
+    // Only rows holding region pixels (and the one above and below) can hold its border.
+    let Some(first) = mask.iter().position(|&m| m) else {
+        return Vec::new();
+    };
+    let last = mask.iter().rposition(|&m| m).unwrap_or(first);
+    let y0 = (first / w).saturating_sub(1);
+    let y1 = (last / w + 2).min(h);
+    (y0 * w..y1 * w)
         .filter(|&i| {
             !mask[i] && {
                 let (x, y) = (i % w, i / w);
