@@ -16,7 +16,6 @@
 
 @compute @workgroup_size(256, 1, 1)
 fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
-    let last = params.width * params.height - 1u;
     let s = strip(gid.x, params.rect);
     if (s.x >= params.rect.w || state.done != 0u) {
         return;
@@ -26,14 +25,6 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
         if (atomicLoad(&labels[i]) == 0xffffffffu) {
             continue;
         }
-        var r = i;
-        loop {
-            let p = min(atomicLoad(&labels[r]), last);
-            if (p == r) {
-                break;
-            }
-            r = p;
-        }
-        atomicStore(&labels[i], r);
+        atomicStore(&labels[i], find(i));
     }
 }

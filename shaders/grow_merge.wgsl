@@ -17,19 +17,6 @@
 @group(0) @binding(1) var<storage, read> state: GrowState;
 @group(0) @binding(2) var<storage, read_write> labels: array<atomic<u32>>;
 
-fn find(x: u32) -> u32 {
-    let last = params.width * params.height - 1u;
-    var r = x;
-    loop {
-        let p = min(atomicLoad(&labels[r]), last);
-        if (p == r) {
-            break;
-        }
-        r = p;
-    }
-    return r;
-}
-
 fn unite(a0: u32, b0: u32) {
     var a = a0;
     var b = b0;

@@ -34,19 +34,6 @@ var<workgroup> sn: array<vec4<f32>, 256>;
 var<workgroup> sp: array<vec4<f32>, 256>;
 var<workgroup> wg_root: u32;
 
-fn find(x: u32) -> u32 {
-    let last = params.width * params.height - 1u;
-    var r = x;
-    loop {
-        let p = min(atomicLoad(&labels[r]), last);
-        if (p == r) {
-            break;
-        }
-        r = p;
-    }
-    return r;
-}
-
 // The region's root: the seed's root, or when the seed itself is no candidate (a noisy normal),
 // the label of the first candidate in square rings of radius 1…5 around it (row by row).
 fn seed_root() -> u32 {

@@ -11,12 +11,13 @@ fn every_shader_parses_and_validates() {
         }
         let mut src = std::fs::read_to_string(&p).unwrap();
         let name = p.file_name().unwrap().to_string_lossy().into_owned();
-        if name.starts_with("grow_") && name != "grow_common.wgsl" {
-            // The host prepends the shared structs to every grow stage.
-            src = format!(
-                "{}\n{src}",
-                std::fs::read_to_string(dir.join("grow_common.wgsl")).unwrap()
-            );
+        if name.starts_with("grow_") {
+            // The grow stages are compiled with the shared snippets prepended; the snippets
+            // themselves are checked as part of them.
+            match pointpath::gpu::grow::source(&name) {
+                Some(s) => src = s,
+                None => continue,
+            }
         }
         let module = naga::front::wgsl::parse_str(&src)
             .unwrap_or_else(|e| panic!("{}: {}", p.display(), e.emit_to_string(&src)));

@@ -17,6 +17,25 @@ const MERGE: &str = include_str!("../../shaders/grow_merge.wgsl");
 const COMPRESS: &str = include_str!("../../shaders/grow_compress.wgsl");
 const REDUCE: &str = include_str!("../../shaders/grow_reduce.wgsl");
 const FINALIZE: &str = include_str!("../../shaders/grow_finalize.wgsl");
+const FIND: &str = include_str!("../../shaders/grow_find.wgsl");
+
+/// The source a grow stage is compiled from (`grow_mask.wgsl` …): grow_common.wgsl, then
+/// grow_find.wgsl for the stages that follow union–find parents, then the stage itself.
+pub fn source(stage: &str) -> Option<String> {
+    let (src, find) = match stage {
+        "grow_mask.wgsl" => (MASK, false),
+        "grow_merge.wgsl" => (MERGE, true),
+        "grow_compress.wgsl" => (COMPRESS, true),
+        "grow_reduce.wgsl" => (REDUCE, true),
+        "grow_finalize.wgsl" => (FINALIZE, false),
+        _ => return None,
+    };
+    Some(if find {
+        format!("{COMMON}\n{FIND}\n{src}")
+    } else {
+        format!("{COMMON}\n{src}")
+    })
+}
 
 /// Pixels per invocation of the per-pixel stages (`PX` in grow_common.wgsl).
 pub const PX: u32 = 8;
@@ -39,10 +58,6 @@ fn union(a: [u32; 4], b: [u32; 4]) -> [u32; 4] {
         a[2].max(b[2]),
         a[3].max(b[3]),
     ]
-}
-
-fn with_common(src: &str) -> String {
-    format!("{COMMON}\n{src}")
 }
 
 /// The GPU grower for one image size; upload a normal frame, then grow any number of planes.
@@ -85,28 +100,15 @@ impl GpuGrower {
             &[true, true, true, false, false, false],
         );
         let l_final = ctx.layout("pointpath.grow_finalize", &[true, false, false]);
-        let mask =
-            ctx.compute_pipeline("pointpath.grow_mask", &with_common(MASK), &l_mask, false)?;
-        let merge =
-            ctx.compute_pipeline("pointpath.grow_merge", &with_common(MERGE), &l_merge, false)?;
-        let compress = ctx.compute_pipeline(
-            "pointpath.grow_compress",
-            &with_common(COMPRESS),
-            &l_compress,
-            false,
-        )?;
-        let reduce = ctx.compute_pipeline(
-            "pointpath.grow_reduce",
-            &with_common(REDUCE),
-            &l_reduce,
-            false,
-        )?;
-        let finalize = ctx.compute_pipeline(
-            "pointpath.grow_finalize",
-            &with_common(FINALIZE),
-            &l_final,
-            false,
-        )?;
+        let pipe = |stage: &str, layout: &wgpu::BindGroupLayout| {
+            let src = source(&format!("{stage}.wgsl")).unwrap_or_default();
+            ctx.compute_pipeline(&format!("pointpath.{stage}"), &src, layout, false)
+        };
+        let mask = pipe("grow_mask", &l_mask)?;
+        let merge = pipe("grow_merge", &l_merge)?;
+        let compress = pipe("grow_compress", &l_compress)?;
+        let reduce = pipe("grow_reduce", &l_reduce)?;
+        let finalize = pipe("grow_finalize", &l_final)?;
         let uniform = ctx.uniform("pointpath.grow.params", &GrowUniform::default());
         let vertices = ctx.storage("pointpath.grow.vertices", n as u64 * 16);
         let normals = ctx.storage("pointpath.grow.normals", n as u64 * 16);
