@@ -34,6 +34,11 @@ pub struct EdgeParams {
     pub erode_px: usize,
     /// Factor on the growing thresholds for the one retry when a region comes out too small.
     pub retry_relax: f64,
+    /// At a concave crease (an inside corner), points nearer the crease line than this are
+    /// left out of both plane fits, metres: there a time-of-flight camera's light bounces
+    /// between the faces (multipath) and measures them too far away, which tilts both planes
+    /// and moves the line away from the camera.
+    pub crease_exclusion_m: f64,
 }
 
 impl Default for EdgeParams {
@@ -46,6 +51,7 @@ impl Default for EdgeParams {
             trim: 0.01,
             erode_px: 2,
             retry_relax: 1.6,
+            crease_exclusion_m: 0.03,
         }
     }
 }
@@ -248,8 +254,8 @@ pub fn find_edge(
         return Err(EdgeError::SamePlane { overlap });
     }
     let min_px = 50;
-    let fa = fit(nf, &a.mask, p.erode_px, min_px)?;
-    let fb = fit(nf, &b.mask, p.erode_px, min_px)?;
+    let mut fa = fit(nf, &a.mask, p.erode_px, min_px)?;
+    let mut fb = fit(nf, &b.mask, p.erode_px, min_px)?;
     let angle = fa.plane.angle_deg(&fb.plane);
     if angle < p.min_angle_deg {
         return Err(EdgeError::NearlyParallel {
@@ -257,6 +263,10 @@ pub fn find_edge(
             min: p.min_angle_deg,
         });
     }
+    if let Some((ra, rb)) = crease_refit(nf, a, b, &fa, &fb, p, min_px) {
+        (fa, fb) = (ra, rb);
+    }
+    let angle = fa.plane.angle_deg(&fb.plane);
     // Boundary adjacency: boundary pixels of one region near boundary pixels of the other.
     let ba = inner_boundary(&a.mask, w, h);
     let bb = inner_boundary(&b.mask, w, h);
@@ -361,6 +371,72 @@ pub fn find_edge(
     })
 }
 
+/// Centroid of the valid vertices of `mask`.
+fn centroid(nf: &NormalFrame, mask: &[bool]) -> Option<[f64; 3]> {
+    let (mut c, mut n) = ([0.0; 3], 0usize);
+    for (i, _) in mask.iter().enumerate().filter(|(_, &m)| m) {
+        if nf.vertices[i][3] > 0.0 {
+            let q = v3(nf.vertices[i]);
+            for k in 0..3 {
+                c[k] += q[k];
+            }
+            n += 1;
+        }
+    }
+    (n > 0).then(|| c.map(|x| x / n as f64))
+}
+
+/// At a concave crease (each face in front of the other's plane, as seen from the camera), the
+/// planes refitted without the points within `crease_exclusion_m` of their intersection line;
+/// `None` at a convex edge, or when too few points would remain.
+fn crease_refit(
+    nf: &NormalFrame,
+    a: &Region,
+    b: &Region,
+    fa: &FittedPlane,
+    fb: &FittedPlane,
+    p: &EdgeParams,
+    min_px: usize,
+) -> Option<(FittedPlane, FittedPlane)> {
+    if p.crease_exclusion_m <= 0.0 {
+        return None;
+    }
+    let (ca, cb) = (centroid(nf, &a.mask)?, centroid(nf, &b.mask)?);
+    if fb.plane.dist(ca) <= 0.0 || fa.plane.dist(cb) <= 0.0 {
+        return None;
+    }
+    let l = intersect(
+        &fa.plane,
+        &fb.plane,
+        [
+            (ca[0] + cb[0]) / 2.0,
+            (ca[1] + cb[1]) / 2.0,
+            (ca[2] + cb[2]) / 2.0,
+        ],
+    )?;
+    let r2 = p.crease_exclusion_m.powi(2);
+    let away = |m: &[bool]| -> Vec<bool> {
+        m.iter()
+            .enumerate()
+            .map(|(i, &on)| {
+                on && {
+                    let c = cross(sub(v3(nf.vertices[i]), l.point), l.direction);
+                    dot(c, c) > r2
+                }
+            })
+            .collect()
+    };
+    let (ma, mb) = (away(&a.mask), away(&b.mask));
+    let enough = |m: &[bool]| m.iter().filter(|&&x| x).count() >= 4 * min_px;
+    if !enough(&ma) || !enough(&mb) {
+        return None;
+    }
+    Some((
+        fit(nf, &ma, p.erode_px, min_px).ok()?,
+        fit(nf, &mb, p.erode_px, min_px).ok()?,
+    ))
+}
+
 /// Where the observed surface stops lying on the line, walking from `t0` in direction `sign`:
 /// the last line point whose nearest pixel's depth is within max(4 mm, 3σ) of it, plus half a
 /// step; the walk ends after 2.5 pixels' worth of misses. `None` when the start is unsupported.
@@ -435,6 +511,15 @@ fn silhouette_extension(nf: &NormalFrame, l: &Line, t_end: f64, sign: f64) -> Op
             None => (0.0, q[2]),
         }
     };
+    // A receding side face ramps away smoothly (steps under the 4 cm a silhouette jumps, at a
+    // steady rate): no silhouette, no extension.
+    let ramp: Vec<f64> = [0.5, 1.5, 2.5].iter().map(|&k| sample(k).0).collect();
+    if ramp.iter().all(|&z| z > 0.0) {
+        let (d1, d2) = (ramp[1] - ramp[0], ramp[2] - ramp[1]);
+        if d1.abs() < 0.04 && d2.abs() < 0.04 && (d2 - d1).abs() < 0.01 {
+            return None;
+        }
+    }
     // Background: the median of the valid samples 3–6 px out that lie well behind the line.
     let mut bgs: Vec<f64> = (6..=12)
         .map(|k| sample(k as f64 * 0.5))
@@ -552,14 +637,23 @@ fn third_plane_corner(
     None
 }
 
-/// True when some pixel of `c` within `r` px of `at` has a 4-neighbour in `other`.
+/// True when some pixel of `c` within `r` px of `at` has a pixel of `other` within `GAP` px (a
+/// face's crease pixels, whose normals blend both faces, belong to neither region).
 fn touches_near(c: &[bool], other: &[bool], at: [f64; 2], r: i64, w: usize, h: usize) -> bool {
+    const GAP: i64 = 3;
     let (cx, cy) = (at[0].round() as i64, at[1].round() as i64);
-    for y in (cy - r).max(1)..=(cy + r).min(h as i64 - 2) {
-        for x in (cx - r).max(1)..=(cx + r).min(w as i64 - 2) {
-            let i = y as usize * w + x as usize;
-            if c[i] && (other[i - 1] || other[i + 1] || other[i - w] || other[i + w]) {
-                return true;
+    let (wi, hi) = (w as i64, h as i64);
+    for y in (cy - r).max(0)..=(cy + r).min(hi - 1) {
+        for x in (cx - r).max(0)..=(cx + r).min(wi - 1) {
+            if !c[(y * wi + x) as usize] {
+                continue;
+            }
+            for yy in (y - GAP).max(0)..=(y + GAP).min(hi - 1) {
+                for xx in (x - GAP).max(0)..=(x + GAP).min(wi - 1) {
+                    if other[(yy * wi + xx) as usize] {
+                        return true;
+                    }
+                }
             }
         }
     }

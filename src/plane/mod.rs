@@ -49,7 +49,7 @@ impl Default for GrowParams {
     fn default() -> Self {
         GrowParams {
             seed_patch: 10,
-            max_angle_deg: 15.0,
+            max_angle_deg: 20.0,
             max_dist_m: 0.008,
             min_pixels: 200,
             max_iters: 6,

@@ -539,9 +539,11 @@ impl Scene {
                 sc.spawn(move || ctx.band(bi * band, dm, cm, kd, zb, hb));
             }
         });
-        // Flying pixels: along depth discontinuities, mix foreground and background.
+        // Flying (mixed) pixels: a pixel on a depth discontinuity sees both surfaces and reports
+        // their blend, weighted by how much of its footprint each covers (3×3 sub-rays).
         let nc = &self.cfg.noise;
         if noise_on && nc.flying_prob > 0.0 {
+            let jump = nc.flying_jump_m as f32;
             let src = depth_m.clone();
             for v in 1..h.saturating_sub(1) {
                 for u in 1..w.saturating_sub(1) {
@@ -550,21 +552,15 @@ impl Scene {
                     if z == 0.0 || src[idx] == 0.0 {
                         continue;
                     }
-                    let mut far: Option<usize> = None;
-                    for nb in [idx - 1, idx + 1, idx - w, idx + w] {
-                        if clean_m[nb] > 0.0
-                            && clean_m[nb] - z > nc.flying_jump_m as f32
-                            && src[nb] > 0.0
-                        {
-                            far = Some(nb);
-                        }
+                    let edge = [idx - 1, idx + 1, idx - w, idx + w]
+                        .iter()
+                        .any(|&nb| clean_m[nb] > 0.0 && (clean_m[nb] - z).abs() > jump);
+                    if !edge || Rng::keyed(ctx.key, idx as u64, 3).uniform() >= nc.flying_prob {
+                        continue;
                     }
-                    if let Some(nb) = far {
-                        let mut r = Rng::keyed(ctx.key, idx as u64, 3);
-                        if r.uniform() < nc.flying_prob {
-                            let a = 0.1 + 0.8 * r.uniform();
-                            depth_m[idx] = src[idx] + a * (src[nb] - src[idx]);
-                        }
+                    if let Some(zc) = ctx.footprint_depth(u, v) {
+                        // Keep the pixel's own noise on the blended depth.
+                        depth_m[idx] = src[idx] + (zc - z as f64);
                     }
                 }
             }
@@ -799,6 +795,49 @@ struct PixelCtx<'a> {
 }
 
 impl PixelCtx<'_> {
+    /// The mean depth over a 3×3 grid of sub-rays across pixel (u, v)'s footprint (centred on
+    /// its laterally jittered ray), of those that hit something: what a time-of-flight pixel
+    /// straddling a silhouette reports, the surfaces weighted by the share each covers.
+    fn footprint_depth(&self, u: usize, v: usize) -> Option<f64> {
+        let k = &self.k;
+        let idx = v * k.width as usize + u;
+        let (mut du, mut dv) = (0.0, 0.0);
+        if self.lat > 0.0 {
+            let (a, b) = Rng::keyed(self.key, idx as u64, 1).normal_pair();
+            du = a * self.lat;
+            dv = b * self.lat;
+        }
+        let (mut sum, mut n) = (0.0, 0usize);
+        for sy in 0..3 {
+            for sx in 0..3 {
+                let ox = (sx as f64 + 0.5) / 3.0 - 0.5;
+                let oy = (sy as f64 + 0.5) / 3.0 - 0.5;
+                let ray = DVec3::new(
+                    (u as f64 + du + ox - k.cx) / k.fx,
+                    (v as f64 + dv + oy - k.cy) / k.fy,
+                    1.0,
+                );
+                let mut best = f64::INFINITY;
+                for (pi, prim) in self.prims.iter().enumerate() {
+                    let Some((u0, v0, u1, v1)) = self.rects[pi] else {
+                        continue;
+                    };
+                    if u < u0 || u >= u1 || v < v0 || v >= v1 {
+                        continue;
+                    }
+                    if let Some(hit) = prim.shape.intersect(DVec3::ZERO, ray, 0.05) {
+                        best = best.min(hit.t);
+                    }
+                }
+                if best.is_finite() {
+                    sum += best;
+                    n += 1;
+                }
+            }
+        }
+        (n > 0).then(|| sum / n as f64)
+    }
+
     /// Ray casts rows `v0..` (as many as the slices hold) and writes noisy depth (m), exact depth
     /// and hit kinds. `zb`/`hb` are scratch z-buffer and hit slices of the same rows.
     fn band(
