@@ -545,25 +545,41 @@ impl Scene {
         if noise_on && nc.flying_prob > 0.0 {
             let jump = nc.flying_jump_m as f32;
             let src = depth_m.clone();
-            for v in 1..h.saturating_sub(1) {
-                for u in 1..w.saturating_sub(1) {
-                    let idx = v * w + u;
-                    let z = clean_m[idx];
-                    if z == 0.0 || src[idx] == 0.0 {
-                        continue;
-                    }
-                    let edge = [idx - 1, idx + 1, idx - w, idx + w]
-                        .iter()
-                        .any(|&nb| clean_m[nb] > 0.0 && (clean_m[nb] - z).abs() > jump);
-                    if !edge || Rng::keyed(ctx.key, idx as u64, 3).uniform() >= nc.flying_prob {
-                        continue;
-                    }
-                    if let Some(zc) = ctx.footprint_depth(u, v) {
-                        // Keep the pixel's own noise on the blended depth.
-                        depth_m[idx] = src[idx] + (zc - z as f64);
-                    }
+            let (src, clean) = (&src, &clean_m);
+            // In bands of rows, one per core (the sub-rays are the costly part).
+            std::thread::scope(|sc| {
+                for (bi, rows) in depth_m.chunks_mut(band * w).enumerate() {
+                    let ctx = &ctx;
+                    sc.spawn(move || {
+                        for (r, row) in rows.chunks_mut(w).enumerate() {
+                            let v = bi * band + r;
+                            if v == 0 || v + 1 >= h {
+                                continue;
+                            }
+                            for u in 1..w.saturating_sub(1) {
+                                let idx = v * w + u;
+                                let z = clean[idx];
+                                if z == 0.0 || src[idx] == 0.0 {
+                                    continue;
+                                }
+                                let edge = [idx - 1, idx + 1, idx - w, idx + w]
+                                    .iter()
+                                    .any(|&nb| clean[nb] > 0.0 && (clean[nb] - z).abs() > jump);
+                                if !edge
+                                    || Rng::keyed(ctx.key, idx as u64, 3).uniform()
+                                        >= nc.flying_prob
+                                {
+                                    continue;
+                                }
+                                if let Some(zc) = ctx.footprint_depth(u, v) {
+                                    // Keep the pixel's own noise on the blended depth.
+                                    row[u] = src[idx] + (zc - z as f64);
+                                }
+                            }
+                        }
+                    });
                 }
-            }
+            });
         }
         let [zmin, zmax] = self.cfg.camera.range_m;
         let depth: Vec<u16> = depth_m
