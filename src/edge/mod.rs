@@ -520,8 +520,10 @@ fn silhouette_extension(nf: &NormalFrame, l: &Line, t_end: f64, sign: f64) -> Op
             return None;
         }
     }
-    // Background: the median of the valid samples 3–6 px out that lie well behind the line.
-    let mut bgs: Vec<f64> = (6..=12)
+    // Background: the first valid sample 3–6 px out that lies well behind the line (the
+    // nearest: the surface behind a part often recedes, and the straddling pixels blend with
+    // the background next to them, not with a median farther out).
+    let bgs: Vec<f64> = (6..=12)
         .map(|k| sample(k as f64 * 0.5))
         .filter(|&(z, zl)| z > zl + 0.05)
         .map(|(z, _)| z)
@@ -531,8 +533,7 @@ fn silhouette_extension(nf: &NormalFrame, l: &Line, t_end: f64, sign: f64) -> Op
         // Nothing measured beyond: the surface ends against no data (range limit, dropouts).
         return (valid_beyond == 0).then_some(0.5 * m_per_px);
     }
-    bgs.sort_by(|a, b| a.total_cmp(b));
-    let zb = bgs[bgs.len() / 2];
+    let zb = bgs[0];
     // Coverage of the next pixels (their centres ½, 1½, 2½ px out), summed until one is
     // background; a dropped pixel counts half.
     let mut cover = 0.0;
