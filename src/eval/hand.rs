@@ -169,7 +169,8 @@ pub fn report(e: &HandEval) -> String {
         s += "\n";
     }
     s += &format!(
-        "\ngesture accuracy, debounced: {:.1} % (raw per frame {:.1} %)\n\
+        "\ngesture accuracy, debounced: {:.1} % (raw per frame {:.1} %; the debounced figure leaves\n\
+         out the debounce latency after each change of gesture, which the matrix counts)\n\
          pointing fingertip 3D error: median {:.1} mm, p95 {:.1} mm ({:.1} / {:.1} px) over {} frames\n\
          skeleton HandTip joint:      median {:.1} mm, p95 {:.1} mm ({:.1} / {:.1} px)\n\
          false-tip rate: {:.1} %   detection time: {:.3} ms per hand\n",

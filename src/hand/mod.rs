@@ -18,7 +18,9 @@ use serde::Serialize;
 pub struct HandParams {
     /// Side of the ROI at the hand's depth, metres (§3: the ROI scales with 1/z).
     pub roi_m: f64,
-    /// Foreground band in front of / behind the hand's depth, metres.
+    /// Foreground band in front of / behind the hand's depth, metres. Behind, it must hold a
+    /// thumb or finger pointing away from the camera (up to ~10 cm behind the knuckles) and
+    /// still leave out the body behind the hand.
     pub band_front_m: f64,
     pub band_back_m: f64,
     /// The band behind the hand's depth when a background is given, metres: the background
@@ -51,7 +53,7 @@ impl Default for HandParams {
         HandParams {
             roi_m: 0.45,
             band_front_m: 0.10,
-            band_back_m: 0.07,
+            band_back_m: 0.12,
             band_back_bg_m: 0.15,
             arm_circle: 4.5,
             max_angle_deg: 110.0,
