@@ -10,7 +10,8 @@
 // the sums equal the CPU reference's over all blocks. When the region touches a side of rect
 // that is not the image border, it may go on outside: retry = 1 and nothing is committed (the
 // host reruns the iteration on the whole image).
-// Converged (done = 1) when the region's pixel count repeats, when it is empty, or after
+// Converged (done = 1) when the region's pixel count is stable (within one in a thousand, at
+// least one pixel), when it is empty, or after
 // max_iters iterations. Dispatch: one workgroup of one invocation (the partials are summed in
 // order, as the CPU reference does). CPU reference: src/cpu/grow.rs `finalize`.
 // GrowParams and GrowState come from grow_common.wgsl.
@@ -49,7 +50,11 @@ fn main() {
     let it = state.iter;
     state.counts[min(it, 15u)] = count;
     state.iter = it + 1u;
-    if (count == 0u || count == state.count || it + 1u >= params.max_iters) {
+    // Stable: the size moved by at most one pixel in a thousand (at least one); see
+    // src/cpu/grow.rs `stable`.
+    let tol = max(state.count / 1000u, 1u);
+    let stable = max(count, state.count) - min(count, state.count) <= tol;
+    if (count == 0u || stable || it + 1u >= params.max_iters) {
         state.done = 1u;
     }
     if (count > 0u) {

@@ -120,6 +120,13 @@ pub fn reduce(p: &GrowUniform, nf: &NormalFrame, labels: &[u32], partials: &mut 
     }
 }
 
+/// The region has stopped changing: its size moved by at most one pixel in a thousand (at
+/// least one pixel) since the last iteration; a large noisy plane flickers by a few pixels at
+/// its rim forever. grow_finalize.wgsl tests the same.
+pub fn stable(prev: u32, count: u32) -> bool {
+    count.abs_diff(prev) <= (prev / 1000).max(1)
+}
+
 /// grow_finalize.wgsl: sum the partials in order, refit, decide convergence.
 pub fn finalize(p: &GrowUniform, partials: &[[f32; 4]], st: &mut GrowState) {
     if st.done != 0 {
@@ -136,7 +143,7 @@ pub fn finalize(p: &GrowUniform, partials: &[[f32; 4]], st: &mut GrowState) {
     let it = st.iter;
     st.counts[it.min(15) as usize] = count;
     st.iter = it + 1;
-    if count == 0 || count == st.count || it + 1 >= p.max_iters {
+    if count == 0 || stable(st.count, count) || it + 1 >= p.max_iters {
         st.done = 1;
     }
     if count > 0 {

@@ -214,26 +214,54 @@ pub fn grow_rows(gpu: Option<&Arc<GpuContext>>, iters: usize) -> Result<Vec<Row>
     let p = GrowParams::default();
     let seed = crate::eval::corners::scene_seeds(&s).ok_or("cardboard_box has no seeds")?[1]; // the front face
     let size = "512×424".to_string();
-    let cpu_par = median_ms(1, iters, || {
-        grow_parallel(&nf, seed.0, seed.1, &p, None).map(|_| ())
-    })
-    .map_err(|e| e.to_string())?;
     let cpu_seq = median_ms(1, iters, || seq::grow(&nf, seed.0, seed.1, &p).map(|_| ()))
         .map_err(|e| e.to_string())?;
-    let mut gpu_ms = None;
-    let mut iters_used = 0;
-    let mut passes = Vec::new();
-    if let Some(ctx) = gpu {
-        let mut g = crate::gpu::grow::GpuGrower::new(ctx.clone(), k.width, k.height)
-            .map_err(|e| e.to_string())?;
-        g.upload(&nf).map_err(|e| e.to_string())?;
-        gpu_ms = Some(
-            median_ms(2, iters, || {
-                grow_parallel(&nf, seed.0, seed.1, &p, Some(&mut g))
-                    .map(|r| iters_used = r.iterations)
-            })
-            .map_err(|e| e.to_string())?,
-        );
+    let mut g = match gpu {
+        Some(ctx) => {
+            let mut g = crate::gpu::grow::GpuGrower::new(ctx.clone(), k.width, k.height)
+                .map_err(|e| e.to_string())?;
+            g.upload(&nf).map_err(|e| e.to_string())?;
+            Some(g)
+        }
+        None => None,
+    };
+    // The box's front face (what an operator points at), and the table in front of it (a
+    // plane most of the image wide: the grower's worst case).
+    let mut rows = Vec::new();
+    for (what, (u, v)) in [
+        ("box face", seed),
+        ("table", (k.width as i64 / 2, k.height as i64 - 44)),
+    ] {
+        let mut region = (0usize, 0u32);
+        let cpu_par = median_ms(1, iters, || {
+            grow_parallel(&nf, u, v, &p, None).map(|r| region = (r.pixels, r.iterations))
+        })
+        .map_err(|e| e.to_string())?;
+        let gpu_ms = match g.as_mut() {
+            Some(g) => Some(
+                median_ms(2, iters, || {
+                    grow_parallel(&nf, u, v, &p, Some(&mut *g)).map(|_| ())
+                })
+                .map_err(|e| e.to_string())?,
+            ),
+            None => None,
+        };
+        rows.push(Row {
+            stage: format!("grow: {what} ({} px, {} it.)", region.0, region.1),
+            size: size.clone(),
+            cpu_ms: Some(cpu_par),
+            gpu_ms,
+            kernel_ms: None,
+        });
+    }
+    rows.push(Row {
+        stage: "grow: box face, sequential (paper)".into(),
+        size,
+        cpu_ms: Some(cpu_seq),
+        gpu_ms: None,
+        kernel_ms: None,
+    });
+    if let Some(g) = g.as_mut() {
         let (plane0, si) =
             crate::plane::seed_plane(&nf, seed.0, seed.1, &p).map_err(|e| e.to_string())?;
         let uni = crate::params::GrowUniform {
@@ -261,8 +289,8 @@ pub fn grow_rows(gpu: Option<&Arc<GpuContext>>, iters: usize) -> Result<Vec<Row>
         .iter()
         .zip(t)
         {
-            passes.push(Row {
-                stage: format!("  grow pass: {name}"),
+            rows.push(Row {
+                stage: format!("  grow pass (whole image): {name}"),
                 size: "512×424".into(),
                 cpu_ms: None,
                 gpu_ms: None,
@@ -270,23 +298,6 @@ pub fn grow_rows(gpu: Option<&Arc<GpuContext>>, iters: usize) -> Result<Vec<Row>
             });
         }
     }
-    let mut rows = vec![
-        Row {
-            stage: format!("grow plane, parallel ({iters_used} iterations)"),
-            size: size.clone(),
-            cpu_ms: Some(cpu_par),
-            gpu_ms,
-            kernel_ms: None,
-        },
-        Row {
-            stage: "grow plane, sequential (paper, CPU only)".into(),
-            size,
-            cpu_ms: Some(cpu_seq),
-            gpu_ms: None,
-            kernel_ms: None,
-        },
-    ];
-    rows.extend(passes);
     Ok(rows)
 }
 

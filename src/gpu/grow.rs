@@ -291,37 +291,22 @@ impl GpuGrower {
         self.dirty = full;
         let iters = p.max_iters.clamp(1, 16);
         let mut st = init;
-        // Each iteration runs once, or twice when its region reached its rectangle's side. Each
-        // submission also copies out the state and the rectangle's rows of labels (all others
-        // are NO_LABEL), so the last one needs no extra round trip.
+        // Each iteration runs once, or twice when its region reached its rectangle's side. A
+        // small rectangle's submission also copies out its rows of labels (all others are
+        // NO_LABEL), so the last one needs no extra round trip; a large one's are read once at
+        // the end.
         for _ in 0..2 * iters {
             self.set_rect(p, rect, outer);
             let rows = (rect[1] as usize * w as usize)..(rect[3] as usize * w as usize);
-            let mut enc = self.record("pointpath.grow", [0, 1, 3, 4]);
-            enc.copy_buffer_to_buffer(
-                &self.state,
-                0,
-                &self.st_state,
-                0,
-                std::mem::size_of::<GrowState>() as u64,
-            );
-            enc.copy_buffer_to_buffer(
-                &self.labels,
-                rows.start as u64 * 4,
-                &self.st_labels,
-                0,
-                rows.len() as u64 * 4,
-            );
-            self.ctx.submit_and_wait(enc.finish())?;
-            self.ctx.read_back(&mut [
-                (&self.st_state, bytemuck::bytes_of_mut(&mut st)),
-                (
-                    &self.st_labels,
-                    bytemuck::cast_slice_mut(&mut self.out_labels[rows.clone()]),
-                ),
-            ])?;
+            let copied = 4 * rows.len() <= self.n;
+            let enc = self.record("pointpath.grow", [0, 1, 3, 4]);
+            self.submit_read(enc, Some(&mut st), copied.then(|| rows.clone()))?;
             if st.done != 0 {
                 self.dirty = rect;
+                if !copied {
+                    let enc = self.record("pointpath.grow.labels", []);
+                    self.submit_read(enc, None, Some(rows.clone()))?;
+                }
                 self.out_labels[..rows.start].fill(crate::params::NO_LABEL);
                 self.out_labels[rows.end..].fill(crate::params::NO_LABEL);
                 return Ok((&self.out_labels, st));
@@ -383,27 +368,37 @@ impl GpuGrower {
             .write_buffer(&self.labels, 0, bytemuck::cast_slice(&labels));
         self.dirty = self.full();
         let enc = self.record("pointpath.grow.components", [1, 2]);
-        Ok(self.read(enc)?.0)
+        self.submit_read(enc, None, Some(0..self.n))?;
+        Ok(&self.out_labels)
     }
 
-    fn read(&mut self, mut enc: wgpu::CommandEncoder) -> Result<(&[u32], GrowState), GpuError> {
-        enc.copy_buffer_to_buffer(&self.labels, 0, &self.st_labels, 0, self.n as u64 * 4);
-        enc.copy_buffer_to_buffer(
-            &self.state,
-            0,
-            &self.st_state,
-            0,
-            std::mem::size_of::<GrowState>() as u64,
-        );
+    /// Submits `enc` with copies appended of the state (into `st`, when given) and of the label
+    /// range `rows` (into the same range of the output labels), waits, and reads them back.
+    fn submit_read(
+        &mut self,
+        mut enc: wgpu::CommandEncoder,
+        st: Option<&mut GrowState>,
+        rows: Option<std::ops::Range<usize>>,
+    ) -> Result<(), GpuError> {
+        let state_len = std::mem::size_of::<GrowState>() as u64;
+        if st.is_some() {
+            enc.copy_buffer_to_buffer(&self.state, 0, &self.st_state, 0, state_len);
+        }
+        if let Some(r) = &rows {
+            let (start, len) = (r.start as u64 * 4, r.len() as u64 * 4);
+            enc.copy_buffer_to_buffer(&self.labels, start, &self.st_labels, 0, len);
+        }
         self.ctx.submit_and_wait(enc.finish())?;
-        let mut st = GrowState::default();
-        self.ctx.read_back(&mut [
-            (
+        let mut jobs: Vec<(&wgpu::Buffer, &mut [u8])> = Vec::new();
+        if let Some(st) = st {
+            jobs.push((&self.st_state, bytemuck::bytes_of_mut(st)));
+        }
+        if let Some(r) = rows {
+            jobs.push((
                 &self.st_labels,
-                bytemuck::cast_slice_mut(&mut self.out_labels),
-            ),
-            (&self.st_state, bytemuck::bytes_of_mut(&mut st)),
-        ])?;
-        Ok((&self.out_labels, st))
+                bytemuck::cast_slice_mut(&mut self.out_labels[r]),
+            ));
+        }
+        self.ctx.read_back(&mut jobs)
     }
 }

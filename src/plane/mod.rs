@@ -246,7 +246,11 @@ pub fn grow_parallel(
     }
     let it = st.iter.max(1);
     let converged = it < uni.max_iters
-        || (it >= 2 && st.counts[(it - 1) as usize] == st.counts[(it - 2) as usize]);
+        || (it >= 2
+            && crate::cpu::grow::stable(
+                st.counts[(it - 2) as usize],
+                st.counts[(it - 1) as usize],
+            ));
     let pl = st.plane;
     Ok(Region {
         edge_pixels: outer_boundary(&mask, nf.k.width as usize, nf.k.height as usize),
