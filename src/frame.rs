@@ -26,6 +26,18 @@ impl Intrinsics {
         cy: 205.395,
     };
 
+    /// A pinhole of focal length `f` pixels with the principal point at the image centre.
+    pub fn centred(width: u32, height: u32, f: f64) -> Intrinsics {
+        Intrinsics {
+            width,
+            height,
+            fx: f,
+            fy: f,
+            cx: width as f64 / 2.0,
+            cy: height as f64 / 2.0,
+        }
+    }
+
     /// Projects a camera-frame point (metres) to a pixel (u, v). `None` behind the camera.
     pub fn project(&self, p: [f64; 3]) -> Option<[f64; 2]> {
         if p[2] <= 1e-9 {

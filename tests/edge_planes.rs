@@ -167,14 +167,7 @@ fn real_kinect_v1_box_on_carpet() {
 
 /// A literal normal frame from a depth function z(u, v) (metres), normals by finite differences.
 fn literal(w: u32, h: u32, z: impl Fn(f64, f64) -> f64) -> NormalFrame {
-    let k = Intrinsics {
-        width: w,
-        height: h,
-        fx: 200.0,
-        fy: 200.0,
-        cx: w as f64 / 2.0,
-        cy: h as f64 / 2.0,
-    };
+    let k = Intrinsics::centred(w, h, 200.0);
     let depth: Vec<u16> = (0..k.len())
         .map(|i| {
             (z((i % w as usize) as f64, (i / w as usize) as f64) * 1000.0)

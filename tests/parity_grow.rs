@@ -117,14 +117,7 @@ fn full_grow_agrees_on_rendered_scenes() {
 /// exact in f32 (normals (0, 0, −1), distances 0), so the GPU and CPU growers must give the very
 /// same region, pixel for pixel.
 fn flat_frame(w: u32, h: u32, mask: &[bool]) -> pointpath::plane::NormalFrame {
-    let k = pointpath::frame::Intrinsics {
-        width: w,
-        height: h,
-        fx: 365.0,
-        fy: 365.0,
-        cx: w as f64 / 2.0,
-        cy: h as f64 / 2.0,
-    };
+    let k = pointpath::frame::Intrinsics::centred(w, h, 365.0);
     let n = (w * h) as usize;
     let mut nf = pointpath::plane::NormalFrame {
         k,

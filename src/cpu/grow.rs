@@ -1,5 +1,5 @@
 //! CPU reference of `shaders/grow_*.wgsl`: candidate mask, connected components (smallest index
-//! as root, so the labels are unique whatever the order), region sums in the shader's tree order,
+//! as root, so the labels are unique whatever the order), region sums in the shader's order,
 //! plane refit and convergence; iterated exactly as the GPU does.
 
 use crate::params::{GrowState, GrowUniform, NO_LABEL};
@@ -81,7 +81,7 @@ pub fn seed_root(p: &GrowUniform, labels: &[u32]) -> u32 {
 }
 
 /// grow_reduce.wgsl: per 4096-pixel group, (Σn, count) and (Σp, 0) over the seed's component,
-/// summed in the shader's order (16 serial sums per invocation, then the tree).
+/// summed in the shader's order (16 serial sums per invocation, then the 256 in order).
 pub fn reduce(p: &GrowUniform, nf: &NormalFrame, labels: &[u32], partials: &mut Vec<[f32; 4]>) {
     let n_px = (p.width * p.height) as usize;
     let groups = n_px.div_ceil(4096);

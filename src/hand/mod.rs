@@ -48,6 +48,23 @@ pub struct HandParams {
     pub bg_margin_m: f64,
 }
 
+impl HandParams {
+    /// The band behind the hand's depth: wider when a background removes the surface.
+    fn band_back(&self, with_bg: bool) -> f64 {
+        if with_bg {
+            self.band_back_bg_m
+        } else {
+            self.band_back_m
+        }
+    }
+}
+
+/// Pixel `i` of depth `d` (mm) is valid and, with a background, at least `margin` mm in front of
+/// it (a pixel the background has no depth for counts as in front).
+fn in_front(d: u16, bg: Option<&[u16]>, i: usize, margin: i32) -> bool {
+    d > 0 && bg.is_none_or(|b| b[i] == 0 || (d as i32) < b[i] as i32 - margin)
+}
+
 impl Default for HandParams {
     fn default() -> Self {
         HandParams {
@@ -214,13 +231,9 @@ fn detect_at_joint(
         h: ((hv + half).min(h - 1) - (hv - half).max(0) + 1) as usize,
     };
     let margin = (p.bg_margin_m * 1000.0) as i32;
-    let back = if bg.is_some() {
-        p.band_back_bg_m
-    } else {
-        p.band_back_m
-    };
+    let back = p.band_back(bg.is_some());
     let band = |i: usize, d: u16| {
-        d > 0 && bg.is_none_or(|b| b[i] == 0 || (d as i32) < b[i] as i32 - margin) && {
+        in_front(d, bg, i, margin) && {
             let z = d as f64 / 1000.0;
             z >= zh - p.band_front_m && z <= zh + back
         }
@@ -672,14 +685,8 @@ fn detect_blob(
     let n = w * h;
     let margin = (p.bg_margin_m * 1000.0) as i32;
     let depth = &frame.depth;
-    let fg = |i: usize| {
-        depth[i] > 0 && bg.is_none_or(|b| b[i] == 0 || (depth[i] as i32) < b[i] as i32 - margin)
-    };
-    let back = if bg.is_some() {
-        p.band_back_bg_m
-    } else {
-        p.band_back_m
-    };
+    let fg = |i: usize| in_front(depth[i], bg, i, margin);
+    let back = p.band_back(bg.is_some());
     let neighbours = |i: usize| {
         let (x, y) = (i % w, i / w);
         [
@@ -691,7 +698,7 @@ fn detect_blob(
         .into_iter()
         .flatten()
     };
-    // Depth-continuous components (neighbours within 3 cm).
+    // Depth-continuous components (neighbours within CONTINUITY_MM).
     let mut comp_of = vec![u32::MAX; n];
     let mut comps: Vec<Vec<usize>> = Vec::new();
     for s in 0..n {
@@ -726,6 +733,28 @@ fn detect_blob(
         if area_cm2(c.len(), zc) < 30.0 {
             continue;
         }
+        // A seed needs neighbours at its depth: a lone noisy pixel is no extremity.
+        let supported = |i: usize| {
+            let (x, y) = ((i % w) as i64, (i / w) as i64);
+            let mut m = 0;
+            for dy in -1..=1i64 {
+                for dx in -1..=1i64 {
+                    let (xx, yy) = (x + dx, y + dy);
+                    if (dx, dy) != (0, 0)
+                        && xx >= 0
+                        && yy >= 0
+                        && (xx as usize) < w
+                        && (yy as usize) < h
+                    {
+                        let j = yy as usize * w + xx as usize;
+                        m += (comp_of[j] == id as u32
+                            && (depth[j] as i32 - depth[i] as i32).abs() <= 20)
+                            as usize;
+                    }
+                }
+            }
+            m >= 5
+        };
         let mut seeds: Vec<usize> = Vec::new();
         for _ in 0..2 {
             // The nearest pixel of the component away from the earlier seeds.
@@ -739,28 +768,6 @@ fn detect_blob(
                     );
                     dx * dx + dy * dy > r * r
                 })
-            };
-            // A seed needs neighbours at its depth: a lone noisy pixel is no extremity.
-            let supported = |i: usize| {
-                let (x, y) = ((i % w) as i64, (i / w) as i64);
-                let mut m = 0;
-                for dy in -1..=1i64 {
-                    for dx in -1..=1i64 {
-                        let (xx, yy) = (x + dx, y + dy);
-                        if (dx, dy) != (0, 0)
-                            && xx >= 0
-                            && yy >= 0
-                            && (xx as usize) < w
-                            && (yy as usize) < h
-                        {
-                            let j = yy as usize * w + xx as usize;
-                            m += (comp_of[j] == id as u32
-                                && (depth[j] as i32 - depth[i] as i32).abs() <= 20)
-                                as usize;
-                        }
-                    }
-                }
-                m >= 5
             };
             let Some(&s) = c
                 .iter()

@@ -105,14 +105,7 @@ mod tests {
     /// A literal normal frame: the left half a plane facing the camera at 1 m, the right half a
     /// plane tilted 45° about the vertical axis, meeting it along column `split`.
     fn two_planes(w: u32, h: u32, split: u32) -> NormalFrame {
-        let k = Intrinsics {
-            width: w,
-            height: h,
-            fx: 100.0,
-            fy: 100.0,
-            cx: w as f64 / 2.0,
-            cy: h as f64 / 2.0,
-        };
+        let k = Intrinsics::centred(w, h, 100.0);
         let s = std::f32::consts::FRAC_1_SQRT_2;
         let mut nf = NormalFrame {
             k,

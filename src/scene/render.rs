@@ -811,18 +811,22 @@ struct PixelCtx<'a> {
 }
 
 impl PixelCtx<'_> {
+    /// Pixel `idx`'s lateral ray jitter (pixels), the same for its ray and its footprint.
+    fn jitter(&self, idx: usize) -> (f64, f64) {
+        if self.lat > 0.0 {
+            let (a, b) = Rng::keyed(self.key, idx as u64, 1).normal_pair();
+            (a * self.lat, b * self.lat)
+        } else {
+            (0.0, 0.0)
+        }
+    }
+
     /// The mean depth over a 3×3 grid of sub-rays across pixel (u, v)'s footprint (centred on
     /// its laterally jittered ray), of those that hit something: what a time-of-flight pixel
     /// straddling a silhouette reports, the surfaces weighted by the share each covers.
     fn footprint_depth(&self, u: usize, v: usize) -> Option<f64> {
         let k = &self.k;
-        let idx = v * k.width as usize + u;
-        let (mut du, mut dv) = (0.0, 0.0);
-        if self.lat > 0.0 {
-            let (a, b) = Rng::keyed(self.key, idx as u64, 1).normal_pair();
-            du = a * self.lat;
-            dv = b * self.lat;
-        }
+        let (du, dv) = self.jitter(v * k.width as usize + u);
         let (mut sum, mut n) = (0.0, 0usize);
         for sy in 0..3 {
             for sx in 0..3 {
@@ -872,12 +876,7 @@ impl PixelCtx<'_> {
         for r in 0..rows {
             for u in 0..w {
                 let idx = (v0 + r) * w + u;
-                let (mut du, mut dv) = (0.0, 0.0);
-                if self.lat > 0.0 {
-                    let (a, b) = Rng::keyed(self.key, idx as u64, 1).normal_pair();
-                    du = a * self.lat;
-                    dv = b * self.lat;
-                }
+                let (du, dv) = self.jitter(idx);
                 rays[r * w + u] = DVec3::new(
                     (u as f64 + du - k.cx) / k.fx,
                     ((v0 + r) as f64 + dv - k.cy) / k.fy,
