@@ -5,7 +5,8 @@ use criterion::{criterion_group, criterion_main, Criterion};
 use pointpath::gpu::grow::GpuGrower;
 use pointpath::gpu::GpuContext;
 use pointpath::params::PreprocessConfig;
-use pointpath::plane::{grow_parallel, normal_frame, seq, GrowParams};
+use pointpath::plane::{grow_parallel, seq, GrowParams};
+use pointpath::preprocess::normal_frame;
 use pointpath::scene::Scene;
 use std::sync::Arc;
 

@@ -98,7 +98,9 @@ fn bench(c: &mut Criterion) {
                 }
                 p.run(Want::default()).unwrap();
                 g.bench_function(BenchmarkId::new("gpu", &size), |b| {
-                    b.iter(|| drop(p.run_stages(st, Want::default()).unwrap()))
+                    b.iter(|| {
+                        let _ = p.run_stages(st, Want::default()).unwrap();
+                    })
                 });
             }
         }

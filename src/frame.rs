@@ -26,15 +26,17 @@ impl Intrinsics {
         cy: 205.395,
     };
 
-    /// A pinhole of focal length `f` pixels with the principal point at the image centre.
+    /// A pinhole of focal length `f` pixels with the principal point at the image centre. Pixel
+    /// centres sit at integer coordinates, so the centre of a `width`-pixel row is
+    /// `(width − 1) / 2`.
     pub fn centred(width: u32, height: u32, f: f64) -> Intrinsics {
         Intrinsics {
             width,
             height,
             fx: f,
             fy: f,
-            cx: width as f64 / 2.0,
-            cy: height as f64 / 2.0,
+            cx: (width as f64 - 1.0) / 2.0,
+            cy: (height as f64 - 1.0) / 2.0,
         }
     }
 
@@ -66,18 +68,7 @@ impl Intrinsics {
 
     /// Checks that the numbers describe a usable camera.
     pub fn validate(&self) -> Result<(), String> {
-        if self.width == 0 || self.height == 0 {
-            return Err(format!(
-                "image size {}×{} is empty",
-                self.width, self.height
-            ));
-        }
-        if self.width > 16384 || self.height > 16384 {
-            return Err(format!(
-                "image size {}×{} is too large",
-                self.width, self.height
-            ));
-        }
+        crate::limits::check_size(self.width as u64, self.height as u64)?;
         for (name, v) in [
             ("fx", self.fx),
             ("fy", self.fy),
@@ -88,10 +79,16 @@ impl Intrinsics {
                 return Err(format!("{name} is not a finite number"));
             }
         }
-        if self.fx <= 0.0 || self.fy <= 0.0 {
+        if self.fx <= 0.0 || self.fy <= 0.0 || self.fx > 1e6 || self.fy > 1e6 {
             return Err(format!(
-                "focal lengths must be positive (fx={}, fy={})",
+                "focal lengths must be positive and at most 10⁶ px (fx={}, fy={})",
                 self.fx, self.fy
+            ));
+        }
+        if self.cx.abs() > 1e6 || self.cy.abs() > 1e6 {
+            return Err(format!(
+                "principal point ({}, {}) is more than 10⁶ px from the image",
+                self.cx, self.cy
             ));
         }
         Ok(())

@@ -6,6 +6,7 @@ use pointpath::edge::Method;
 use pointpath::gpu::Backend;
 use pointpath::io::InputOptions;
 use pointpath::plane::Grower;
+use pointpath::robot::Workspace;
 use std::io::IsTerminal;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -24,7 +25,7 @@ struct Cli {
 #[derive(clap::Args, Clone, Debug)]
 struct InputArgs {
     /// Intrinsics for PNG inputs: fx,fy,cx,cy (pixels).
-    #[arg(long, value_parser = parse_intrinsics)]
+    #[arg(long, value_parser = parse_intrinsics, allow_negative_numbers = true)]
     intrinsics: Option<[f64; 4]>,
     /// Millimetres per PNG depth unit: 1 (Kinect, PCL), 0.2 (TUM), 0.125 (RealSense SR305).
     #[arg(long)]
@@ -37,6 +38,8 @@ enum Cmd {
     /// none runs the built-in cardboard_box scene end to end.
     Teach {
         input: Option<String>,
+        #[command(flatten)]
+        args: InputArgs,
         /// Where the robot programs and pictures go.
         #[arg(long, default_value = "out/teach")]
         out: PathBuf,
@@ -48,15 +51,18 @@ enum Cmd {
         /// Camera → base calibration (JSON or TOML).
         #[arg(long)]
         calib: Option<PathBuf>,
-        /// Stream the URScript program to a UR controller when the path is made (never while
-        /// paused).
+        /// Send the URScript program to a UR controller once the teach-in is done and its files
+        /// are written (needs --calib).
         #[arg(long)]
         send_ur: Option<String>,
+        /// The box the path must stay in: H (±H m) or XMIN,YMIN,ZMIN,XMAX,YMAX,ZMAX (m).
+        #[arg(long, default_value = "2", value_parser = parse_workspace, allow_negative_numbers = true)]
+        workspace: Workspace,
         /// Noise seed for a scene input.
         #[arg(long)]
         seed: Option<u64>,
         /// Ignore the skeleton, as with a plain depth camera (RealSense, Orbbec): the hand is the
-        /// nearest compact blob and the safety gate is open.
+        /// nearest compact blob and there is NO safety gate (every event says so).
         #[arg(long)]
         no_skeleton: bool,
     },
@@ -103,7 +109,7 @@ enum Cmd {
     Edge {
         input: PathBuf,
         /// Seed pixel U,V on each face (give it twice).
-        #[arg(long = "seed", value_parser = parse_seed, num_args = 1)]
+        #[arg(long = "seed", value_parser = parse_seed, num_args = 1, allow_negative_numbers = true)]
         seeds: Vec<(i64, i64)>,
         #[command(flatten)]
         args: InputArgs,
@@ -158,18 +164,22 @@ enum Cmd {
         calib: Option<PathBuf>,
         #[arg(long, value_enum, default_value = "urscript")]
         format: pointpath::robot::writers::Format,
-        /// Approach/retreat distance back along the tool axis, metres.
-        #[arg(long, default_value_t = 0.05)]
+        /// Approach/retreat distance back along the tool axis, metres (0 to 1).
+        #[arg(long, default_value_t = 0.05, allow_negative_numbers = true)]
         offset: f64,
-        /// Process speed along the edge, m/s.
-        #[arg(long, default_value_t = 0.05)]
+        /// Process speed along the edge, m/s (above 0, at most 1).
+        #[arg(long, default_value_t = 0.05, allow_negative_numbers = true)]
         speed: f64,
         /// Write the program here (default: print it).
         #[arg(long)]
         out: Option<PathBuf>,
-        /// Stream the URScript program to a UR controller (HOST[:PORT], port 30002 by default).
+        /// Send the URScript program to a UR controller (HOST[:PORT], port 30002 by default;
+        /// needs --calib).
         #[arg(long)]
         send_ur: Option<String>,
+        /// The box the path must stay in: H (±H m) or XMIN,YMIN,ZMIN,XMAX,YMAX,ZMAX (m).
+        #[arg(long, default_value = "2", value_parser = parse_workspace, allow_negative_numbers = true)]
+        workspace: Workspace,
     },
     /// Evaluations against rendered truth.
     Eval {
@@ -235,6 +245,10 @@ fn parse_seed(s: &str) -> Result<(i64, i64), String> {
     Ok((v[0], v[1]))
 }
 
+fn parse_workspace(s: &str) -> Result<Workspace, String> {
+    Workspace::parse(s)
+}
+
 fn parse_intrinsics(s: &str) -> Result<[f64; 4], String> {
     let v: Vec<f64> = s
         .split(',')
@@ -250,7 +264,7 @@ fn parse_intrinsics(s: &str) -> Result<[f64; 4], String> {
     Ok([v[0], v[1], v[2], v[3]])
 }
 
-fn run() -> Result<(), CliError> {
+fn run() -> Result<Option<CliError>, CliError> {
     let cli = Cli::parse();
     let tty = std::io::stderr().is_terminal();
     match cli.cmd {
@@ -263,16 +277,12 @@ fn run() -> Result<(), CliError> {
         } => {
             let mut sc = cli::open_scene(&scene)?;
             let t0 = std::time::Instant::now();
-            let n = cli::render(
-                &mut sc,
-                &out,
-                &RenderOptions {
-                    seed,
-                    frames,
-                    preview,
-                    progress: tty,
-                },
-            )?;
+            let opts = RenderOptions {
+                seed,
+                frames,
+                preview,
+            };
+            let n = cli::render(&mut sc, &out, &opts, tty)?;
             println!(
                 "rendered {n} frames of '{}' to {} in {:.1} s",
                 sc.cfg.name,
@@ -289,20 +299,17 @@ fn run() -> Result<(), CliError> {
             backend,
             iters,
             json,
-        } => {
-            let text = cli::bench(backend, iters, json.as_deref(), tty)?;
-            print!("{text}");
-        }
+        } => print!("{}", cli::bench(backend, iters, json.as_deref(), tty)?),
         Cmd::Preprocess {
             input,
             out,
             backend,
             start,
             args,
-        } => {
-            let opts = args.options();
-            print!("{}", cli::preprocess(&input, opts, &out, backend, start)?);
-        }
+        } => print!(
+            "{}",
+            cli::preprocess(&input, args.options(), &out, backend, start)?
+        ),
         Cmd::Edge {
             input,
             seeds,
@@ -319,46 +326,48 @@ fn run() -> Result<(), CliError> {
                     seeds.len()
                 )));
             }
-            let opts = args.options();
-            let text = cli::edge(
-                &input,
-                opts,
-                [seeds[0], seeds[1]],
-                method,
-                grower,
-                backend,
-                overlay.as_deref(),
-            )?;
-            match json {
-                Some(p) => {
-                    pointpath::io::write_atomic(&p, text.as_bytes())?;
-                    println!("wrote {}", p.display());
-                }
-                None => println!("{text}"),
-            }
+            print!(
+                "{}",
+                cli::edge(
+                    &input,
+                    args.options(),
+                    [seeds[0], seeds[1]],
+                    method,
+                    grower,
+                    backend,
+                    json.as_deref(),
+                    overlay.as_deref(),
+                )?
+            );
         }
         Cmd::Teach {
             input,
+            args,
             out,
             json,
             backend,
             calib,
             send_ur,
+            workspace,
             seed,
             no_skeleton,
         } => {
             let opts = cli::TeachCli {
                 input,
+                input_opts: args.options(),
                 out,
                 json,
                 backend,
                 calib,
                 send_ur,
+                workspace,
                 seed,
                 no_skeleton,
                 progress: tty,
             };
-            print!("{}", cli::teach(&opts)?);
+            let r = cli::teach(&opts)?;
+            print!("{}", r.text);
+            return Ok(r.failure);
         }
         Cmd::Calibrate { pairs, out } => {
             print!("{}", cli::calibrate(&pairs, out.as_deref())?);
@@ -371,19 +380,20 @@ fn run() -> Result<(), CliError> {
             speed,
             out,
             send_ur,
+            workspace,
         } => {
-            print!(
-                "{}",
-                cli::program(
-                    &edge,
-                    calib.as_deref(),
-                    format,
-                    offset,
-                    speed,
-                    out.as_deref(),
-                    send_ur.as_deref()
-                )?
-            );
+            let r = cli::program(&cli::ProgramCli {
+                edge,
+                calib,
+                format,
+                offset,
+                speed,
+                out,
+                send_ur,
+                workspace,
+            })?;
+            print!("{}", r.text);
+            return Ok(r.failure);
         }
         Cmd::Hand {
             input,
@@ -394,19 +404,18 @@ fn run() -> Result<(), CliError> {
             background,
             no_skeleton,
         } => {
-            let opts = args.options();
-            print!(
-                "{}",
-                cli::hand(
-                    &input,
-                    opts,
-                    json.as_deref(),
-                    overlay.as_deref(),
-                    background,
-                    no_skeleton,
-                    tty
-                )?
-            );
+            let mut stdout = std::io::stdout().lock();
+            let s = cli::hand(
+                &input,
+                args.options(),
+                json.as_deref(),
+                overlay.as_deref(),
+                background,
+                no_skeleton,
+                tty,
+                &mut stdout,
+            )?;
+            print!("{s}");
         }
         Cmd::Eval {
             what:
@@ -415,9 +424,7 @@ fn run() -> Result<(), CliError> {
                     frames,
                     json,
                 },
-        } => {
-            print!("{}", cli::eval_hand(&scenes, frames, json.as_deref(), tty)?);
-        }
+        } => print!("{}", cli::eval_hand(&scenes, frames, json.as_deref(), tty)?),
         Cmd::Eval {
             what:
                 EvalCmd::Corners {
@@ -427,30 +434,56 @@ fn run() -> Result<(), CliError> {
                     json,
                     plot,
                 },
-        } => {
-            print!(
-                "{}",
-                cli::eval_corners(
-                    attempts,
-                    grower,
-                    backend,
-                    json.as_deref(),
-                    plot.as_deref(),
-                    tty
-                )?
-            );
-        }
-        Cmd::Info { input, args } => {
-            print!("{}", cli::info(&input, args.options())?);
-        }
+        } => print!(
+            "{}",
+            cli::eval_corners(
+                attempts,
+                grower,
+                backend,
+                json.as_deref(),
+                plot.as_deref(),
+                tty
+            )?
+        ),
+        Cmd::Info { input, args } => print!("{}", cli::info(&input, args.options())?),
     }
-    Ok(())
+    Ok(None)
+}
+
+/// Mesa's Vulkan drivers probe the window system when an instance is created and print
+/// "error: XDG_RUNTIME_DIR is invalid or not set" on a headless machine, although nothing is
+/// wrong for a compute tool. Give them a private runtime folder before any thread starts.
+fn quiet_window_system_probe() {
+    let ok = std::env::var_os("XDG_RUNTIME_DIR")
+        .map(PathBuf::from)
+        .is_some_and(|p| p.is_dir());
+    if ok {
+        return;
+    }
+    let dir = std::env::temp_dir().join(format!("pointpath-runtime-{}", whoami()));
+    if std::fs::create_dir_all(&dir).is_ok() {
+        #[cfg(unix)]
+        {
+            use std::os::unix::fs::PermissionsExt;
+            let _ = std::fs::set_permissions(&dir, std::fs::Permissions::from_mode(0o700));
+        }
+        // SAFETY: called first thing in main, before any other thread exists.
+        std::env::set_var("XDG_RUNTIME_DIR", &dir);
+    }
+}
+
+fn whoami() -> String {
+    std::env::var("USER")
+        .or_else(|_| std::env::var("LOGNAME"))
+        .unwrap_or_else(|_| "user".into())
 }
 
 fn main() -> ExitCode {
+    quiet_window_system_probe();
+    pointpath::interrupt::install();
     match run() {
-        Ok(()) => ExitCode::SUCCESS,
-        Err(e) => {
+        Ok(None) => ExitCode::SUCCESS,
+        Ok(Some(e)) | Err(e) => {
             eprintln!("pointpath: error: {e}");
             ExitCode::FAILURE
         }

@@ -152,6 +152,7 @@ fn failed_render_leaves_nothing_behind() {
             frames: Some(1),
             ..Default::default()
         },
+        false,
     ));
     assert!(e.contains("refusing to overwrite"), "{e}");
     assert_eq!(std::fs::read_dir(&out).unwrap().count(), 1);

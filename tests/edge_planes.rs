@@ -6,7 +6,8 @@ use pointpath::eval::corners::{corner_errors, truth_seeds};
 use pointpath::frame::Intrinsics;
 use pointpath::io::{Input, InputOptions};
 use pointpath::params::PreprocessConfig;
-use pointpath::plane::{normal_frame, GrowParams, Grower, NormalFrame, PlaneError};
+use pointpath::plane::{GrowParams, Grower, NormalFrame, PlaneError};
+use pointpath::preprocess::normal_frame;
 use pointpath::scene::Scene;
 
 fn scene_frame(
@@ -47,7 +48,9 @@ fn edge_on_rendered_scenes_is_within_5_mm_of_truth_at_both_ends() {
                 None,
             )
             .unwrap();
-            let err = corner_errors(e.accurate.start, e.accurate.end, &truth);
+            let c = corner_errors(e.accurate.start, e.accurate.end, &truth);
+            assert!(!c.swapped, "{name}/{seed}: the segment runs backwards");
+            let err = c.both();
             assert!(
                 err[0] < 5.0 && err[1] < 5.0,
                 "{name}/{seed} {grower:?}: corner errors {err:?} mm"
@@ -270,6 +273,7 @@ fn edge_cli_rejects_all_zero_depth() {
         pointpath::edge::Method::Accurate,
         Grower::Parallel,
         pointpath::gpu::Backend::Cpu,
+        None,
         None,
     )
     .err()

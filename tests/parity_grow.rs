@@ -8,7 +8,8 @@ mod common;
 use pointpath::cpu::grow as cpu_grow;
 use pointpath::gpu::grow::GpuGrower;
 use pointpath::params::{PreprocessConfig, NO_LABEL};
-use pointpath::plane::{grow_parallel, normal_frame, GrowParams};
+use pointpath::plane::{grow_parallel, GrowParams};
+use pointpath::preprocess::normal_frame;
 use pointpath::rng::Rng;
 use pointpath::scene::Scene;
 

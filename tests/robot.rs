@@ -5,7 +5,7 @@
 use nalgebra::{Rotation3, Vector3};
 use pointpath::rng::Rng;
 use pointpath::robot::calib::{read_pairs, solve, CalibError};
-use pointpath::robot::pose::{fillet_path, Path, Pose};
+use pointpath::robot::pose::{fillet_path, Path, PathFrame, Pose};
 use pointpath::robot::send::{send_ur, SendError};
 use pointpath::robot::writers::{self, Format};
 use pointpath::robot::Transform;
@@ -20,6 +20,7 @@ const S: f64 = std::f64::consts::FRAC_1_SQRT_2;
 /// x = (0, 1, 0), y = z × x = (s, 0, s); KUKA A, B, C = 90°, 0°, 135°; approach = start − 5 cm·z.
 fn hand_worked() -> Path {
     fillet_path(
+        PathFrame::RobotBase,
         [0.0, 0.0, 1.0],
         [-1.0, 0.0, 0.0],
         [0.4, -0.1, 0.0],
@@ -194,21 +195,69 @@ fn degenerate_and_bad_calibrations_are_rejected() {
         .contains("16"));
 }
 
+/// A state packet as a UR controller streams them: length (BE u32, header included) and type.
+const STATE: [u8; 9] = [0, 0, 0, 9, 16, 1, 2, 3, 4];
+
 #[test]
 fn ur_socket_delivers_exactly_the_program_bytes() {
     let l = TcpListener::bind("127.0.0.1:0").unwrap();
     let addr = l.local_addr().unwrap();
+    let prog = writers::urscript(&hand_worked());
+    let n = prog.len();
     let server = std::thread::spawn(move || {
         let (mut s, _) = l.accept().unwrap();
-        // A controller greets with a state packet: length (BE u32) and type.
-        s.write_all(&[0, 0, 0, 5, 20]).unwrap();
-        let mut got = Vec::new();
-        s.read_to_end(&mut got).unwrap();
+        // A controller greets with a state packet and keeps streaming state.
+        s.write_all(&STATE).unwrap();
+        let mut got = vec![0u8; n];
+        s.read_exact(&mut got).unwrap();
+        s.write_all(&STATE).unwrap();
+        let mut rest = Vec::new();
+        s.read_to_end(&mut rest).unwrap();
+        got.extend(rest);
         got
     });
-    let prog = writers::urscript(&hand_worked());
-    send_ur(&addr.to_string(), &prog, Duration::from_secs(3)).unwrap();
+    let d = send_ur(&addr.to_string(), &prog, Duration::from_secs(3)).unwrap();
+    assert_eq!(d.bytes, prog.len());
+    assert_eq!(d.state_after, STATE.len());
     assert_eq!(server.join().unwrap(), prog.as_bytes());
+}
+
+#[test]
+fn a_peer_that_greets_and_closes_without_reading_is_no_success() {
+    // Before: "sent 483 bytes". Now the program counts as delivered only when the controller
+    // goes on talking after it.
+    let l = TcpListener::bind("127.0.0.1:0").unwrap();
+    let addr = l.local_addr().unwrap();
+    let server = std::thread::spawn(move || {
+        let (mut s, _) = l.accept().unwrap();
+        s.write_all(&STATE).unwrap();
+        drop(s);
+    });
+    let prog = writers::urscript(&hand_worked());
+    let e = send_ur(&addr.to_string(), &prog, Duration::from_secs(2)).unwrap_err();
+    server.join().unwrap();
+    assert!(
+        matches!(e, SendError::Unconfirmed { .. } | SendError::Write { .. }),
+        "{e}"
+    );
+    assert!(!e.to_string().contains("sent"), "{e}");
+}
+
+#[test]
+fn a_peer_that_closes_at_once_is_reported_as_closed_not_slow() {
+    let l = TcpListener::bind("127.0.0.1:0").unwrap();
+    let addr = l.local_addr().unwrap();
+    let server = std::thread::spawn(move || drop(l.accept().unwrap()));
+    let t0 = Instant::now();
+    let e = send_ur(&addr.to_string(), "def x():\nend\n", Duration::from_secs(3)).unwrap_err();
+    server.join().unwrap();
+    assert!(matches!(e, SendError::Closed { .. }), "{e}");
+    let msg = e.to_string();
+    assert!(
+        msg.contains("closed the connection") && !msg.contains("within"),
+        "{msg}"
+    );
+    assert!(t0.elapsed() < Duration::from_secs(2));
 }
 
 #[test]

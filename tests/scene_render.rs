@@ -35,7 +35,7 @@ fn same_seed_gives_identical_session_bytes_and_other_seed_differs() {
     };
     for d in ["a", "b"] {
         let mut s = Scene::builtin("cardboard_box").unwrap();
-        render(&mut s, &tmp.path().join(d), &opts).unwrap();
+        render(&mut s, &tmp.path().join(d), &opts, false).unwrap();
     }
     let mut s = Scene::builtin("cardboard_box").unwrap();
     render(
@@ -45,6 +45,7 @@ fn same_seed_gives_identical_session_bytes_and_other_seed_differs() {
             seed: Some(8),
             ..opts.clone()
         },
+        false,
     )
     .unwrap();
     let (a, b, c) = (

@@ -2,11 +2,12 @@
 //! and whole teach-ins of rendered scenes (each material, a wrong selection undone by rock, the
 //! hands dropped mid-teach, no skeleton at all).
 
+use pointpath::eval::corners::teach_errors;
 use pointpath::frame::{Body, Frame, Joint, TrackingState};
 use pointpath::hand::gesture::Gesture;
 use pointpath::hand::palm::Circle;
 use pointpath::hand::{HandDetection, HandSource, Tip};
-use pointpath::teach::run::{truth_error, TeachOptions, TeachResult, Teacher};
+use pointpath::teach::run::{TeachOptions, TeachResult, Teacher};
 use pointpath::teach::{Action, Mode, StateMachine, TeachParams};
 use std::collections::BTreeMap;
 
@@ -149,7 +150,11 @@ fn teach_scene(spec: &str) -> (TeachResult, pointpath::io::session::Truth) {
 /// depth camera delivers them.
 fn teach_scene_with(spec: &str, skeleton: bool) -> (TeachResult, pointpath::io::session::Truth) {
     let mut s = pointpath::cli::open_scene(spec).unwrap();
-    let mut t = Teacher::new(s.intrinsics, TeachOptions::default(), None).unwrap();
+    let mut o = TeachOptions::default();
+    if !skeleton {
+        o.teach.gate = pointpath::teach::GateMode::Off;
+    }
+    let mut t = Teacher::new(s.intrinsics, o, None).unwrap();
     for i in 0..s.frame_count() {
         let mut f = s.render(i).frame;
         if !skeleton {
@@ -170,7 +175,7 @@ fn assert_taught(spec: &str, skeleton: bool) -> Vec<String> {
         "{spec}: {k:?}"
     );
     assert!(k.iter().any(|k| k == "edge"), "{spec}: {k:?}");
-    let err = truth_error(&r, &truth).unwrap();
+    let err = teach_errors(&r, &truth).unwrap().both();
     assert!(
         err[0] < 5.0 && err[1] < 5.0,
         "{spec}: corner errors {err:?} mm"
@@ -216,7 +221,7 @@ fn cardboard_box_is_taught_end_to_end_within_5_mm() {
         "{k:?}"
     );
     assert!(k.contains(&"edge"));
-    let err = truth_error(&r, &truth).unwrap();
+    let err = teach_errors(&r, &truth).unwrap().both();
     assert!(err[0] < 5.0 && err[1] < 5.0, "corner errors {err:?} mm");
     let p = r.path.unwrap();
     // Approach 50 mm back along the tool axis from the start.
@@ -241,7 +246,7 @@ fn a_wrong_selection_is_undone_by_rock_and_corrected() {
         2,
         "{k:?}"
     );
-    let err = truth_error(&r, &truth).unwrap();
+    let err = teach_errors(&r, &truth).unwrap().both();
     assert!(err[0] < 5.0 && err[1] < 5.0, "corner errors {err:?} mm");
 }
 
@@ -260,7 +265,7 @@ fn hands_dropped_mid_teach_pause_everything_and_teaching_resumes() {
         k[resume..].contains(&"plane_saved") && k[resume..].contains(&"edge"),
         "{k:?}"
     );
-    let err = truth_error(&r, &truth).unwrap();
+    let err = teach_errors(&r, &truth).unwrap().both();
     assert!(err[0] < 5.0 && err[1] < 5.0, "corner errors {err:?} mm");
 }
 
@@ -268,18 +273,12 @@ fn hands_dropped_mid_teach_pause_everything_and_teaching_resumes() {
 fn the_main_job_writes_programs_and_pictures() {
     let tmp = tempfile::tempdir().unwrap();
     let json = tmp.path().join("teach.json");
-    let o = pointpath::cli::TeachCli {
-        input: None,
-        out: tmp.path().join("out"),
-        json: Some(json.clone()),
-        backend: pointpath::gpu::Backend::Cpu,
-        calib: None,
-        send_ur: None,
-        seed: None,
-        no_skeleton: false,
-        progress: false,
-    };
-    let text = pointpath::cli::teach(&o).unwrap();
+    let mut o = pointpath::cli::TeachCli::new(None, tmp.path().join("out"));
+    o.json = Some(json.clone());
+    o.backend = pointpath::gpu::Backend::Cpu;
+    let r = pointpath::cli::teach(&o).unwrap();
+    assert!(r.failure.is_none(), "{:?}", r.failure);
+    let text = r.text;
     assert!(
         text.contains("plane_saved") && text.contains("corner error against truth"),
         "{text}"

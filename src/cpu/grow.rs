@@ -2,8 +2,8 @@
 //! as root, so the labels are unique whatever the order), region sums in the shader's order,
 //! plane refit and convergence; iterated exactly as the GPU does.
 
+use crate::normal_frame::NormalFrame;
 use crate::params::{GrowState, GrowUniform, NO_LABEL};
-use crate::plane::NormalFrame;
 
 /// grow_mask.wgsl, one invocation: own index when a candidate, else [`NO_LABEL`].
 #[inline]

@@ -3,7 +3,7 @@
 use crate::params::NormalsParams;
 
 /// A vertex or normal as the shader stores it: xyz and a validity flag w (1 or 0).
-pub type Vec4 = [f32; 4];
+pub use crate::normal_frame::Vec4;
 
 #[inline]
 fn vertex(p: &NormalsParams, depth: &[f32], x: i32, y: i32) -> Vec4 {

@@ -2,12 +2,16 @@
 //! paper's variant fits a 3D line through them, the accurate variant intersects the fitted planes
 //! and takes the start and end from the robust extent of the edge points along that line.
 
+pub mod json;
+
 use crate::plane::fit::{fit, FittedPlane};
 use crate::plane::{NormalFrame, Plane, PlaneError, Region};
 use nalgebra::{Matrix3, Vector3};
 
 /// How the line and its end points are found.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum, serde::Serialize)]
+#[derive(
+    Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum, serde::Serialize, serde::Deserialize,
+)]
 #[serde(rename_all = "snake_case")]
 pub enum Method {
     /// The paper's: total-least-squares 3D line through the edge points, ends at the extreme
@@ -57,7 +61,7 @@ impl Default for EdgeParams {
 }
 
 /// A 3D line: a point and a unit direction.
-#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Line {
     pub point: [f64; 3],
     pub direction: [f64; 3],

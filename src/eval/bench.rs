@@ -204,7 +204,8 @@ pub fn preprocess_rows(
 /// Plane growing per plane at 512×424 on a rendered normal frame: the GPU parallel grower
 /// (including the labels readback), its CPU reference, and the paper's sequential grower.
 pub fn grow_rows(gpu: Option<&Arc<GpuContext>>, iters: usize) -> Result<Vec<Row>, String> {
-    use crate::plane::{grow_parallel, normal_frame, seq, GrowParams};
+    use crate::plane::{grow_parallel, seq, GrowParams};
+    use crate::preprocess::normal_frame;
     let mut s = Scene::builtin("cardboard_box").map_err(|e| e.to_string())?;
     let k = s.intrinsics;
     let frames: Vec<Vec<u16>> = (0..5).map(|i| s.render(i).frame.depth).collect();
@@ -392,4 +393,38 @@ pub fn table(rows: &[Row]) -> String {
     s += "\ngpu ms: one submission of that stage alone, waited for; kernel ms: 20 dispatches in one pass,\n\
           per dispatch (the kernel without the submit round trip); gpu/cpu: gpu ms over cpu ms.\n";
     s
+}
+
+/// The whole `pointpath bench` table as text, and its rows: the preprocessing chain at 512×424
+/// and 1024×1024, the grower, the hand detector, the teach loop and the renderer.
+pub fn report(gpu: Option<&Arc<GpuContext>>, iters: usize) -> Result<(String, Vec<Row>), String> {
+    let mut out = String::new();
+    match gpu {
+        Some(c) => out += &format!("GPU: {}\n", c.describe()),
+        None => out += "GPU: none (CPU backend)\n",
+    }
+    out += &format!(
+        "CPU: {} threads; median of {iters} runs\n\n",
+        std::thread::available_parallelism()
+            .map(|n| n.get())
+            .unwrap_or(1)
+    );
+    let sizes = [
+        Intrinsics::KINECT_V2,
+        Intrinsics {
+            width: 1024,
+            height: 1024,
+            fx: 504.0,
+            fy: 504.0,
+            cx: 511.5,
+            cy: 511.5,
+        },
+    ];
+    let mut rows = preprocess_rows(gpu, &sizes, iters).map_err(|e| e.to_string())?;
+    rows.extend(grow_rows(gpu, iters)?);
+    rows.extend(hand_row(iters));
+    rows.extend(teach_row(gpu));
+    rows.extend(render_row(iters.min(20)));
+    out += &table(&rows);
+    Ok((out, rows))
 }

@@ -23,6 +23,8 @@ pub struct Stats {
     /// Every corner distance, mm (two per successful attempt).
     pub errors_mm: Vec<f64>,
     pub failures: usize,
+    /// Attempts whose segment ran backwards (counted in the errors as they are).
+    pub swapped: usize,
     pub mean_mm: f64,
     pub std_mm: f64,
     /// ISO 9283 repeatability form: mean + 3σ.
@@ -33,16 +35,36 @@ fn dist(a: [f64; 3], b: [f64; 3]) -> f64 {
     ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
 }
 
-/// Corner errors (mm) of a found segment against the truth, pairing ends the cheaper way round.
-pub fn corner_errors(start: [f64; 3], end: [f64; 3], t: &Truth) -> [f64; 2] {
-    let straight = [dist(start, t.start), dist(end, t.end)];
-    let crossed = [dist(start, t.end), dist(end, t.start)];
-    let e = if straight[0] + straight[1] <= crossed[0] + crossed[1] {
-        straight
-    } else {
-        crossed
-    };
-    [e[0] * 1000.0, e[1] * 1000.0]
+/// The corner errors of a found segment against the truth.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct CornerErrors {
+    /// Found start to true start, mm.
+    pub start_mm: f64,
+    /// Found end to true end, mm.
+    pub end_mm: f64,
+    /// True when the segment runs backwards (its start nearer the true end): a robot would
+    /// run the seam the wrong way, so this counts as an error, and the distances above are
+    /// measured start to start regardless.
+    pub swapped: bool,
+}
+
+impl CornerErrors {
+    /// Both distances, mm.
+    pub fn both(&self) -> [f64; 2] {
+        [self.start_mm, self.end_mm]
+    }
+}
+
+/// Corner errors of a found segment against the truth: start against start, end against end
+/// (both are ordered left to right in the image), and whether it runs backwards.
+pub fn corner_errors(start: [f64; 3], end: [f64; 3], t: &Truth) -> CornerErrors {
+    let straight = dist(start, t.start) + dist(end, t.end);
+    let crossed = dist(start, t.end) + dist(end, t.start);
+    CornerErrors {
+        start_mm: dist(start, t.start) * 1000.0,
+        end_mm: dist(end, t.end) * 1000.0,
+        swapped: crossed < straight,
+    }
 }
 
 /// The seeds a pointing operator gives in a rendered teach-in: the true fingertip pixel of the
@@ -78,7 +100,13 @@ pub fn scene_seeds(scene: &Scene) -> Option<[(i64, i64); 2]> {
 }
 
 /// Summary statistics of a list of errors.
-pub fn stats(scene: &str, method: Method, errors_mm: Vec<f64>, failures: usize) -> Stats {
+pub fn stats(
+    scene: &str,
+    method: Method,
+    errors_mm: Vec<f64>,
+    failures: usize,
+    swapped: usize,
+) -> Stats {
     let n = errors_mm.len().max(1) as f64;
     let mean = errors_mm.iter().sum::<f64>() / n;
     let var = errors_mm.iter().map(|e| (e - mean).powi(2)).sum::<f64>() / (n - 1.0).max(1.0);
@@ -88,6 +116,7 @@ pub fn stats(scene: &str, method: Method, errors_mm: Vec<f64>, failures: usize) 
         method,
         errors_mm,
         failures,
+        swapped,
         mean_mm: mean,
         std_mm: std,
         repeatability_mm: mean + 3.0 * std,
@@ -121,8 +150,9 @@ pub fn run(
             );
         }
         let mut builder =
-            crate::plane::NormalFrameBuilder::new(k, cfg, gpu).map_err(|e| e.to_string())?;
+            crate::preprocess::NormalFrameBuilder::new(k, cfg, gpu).map_err(|e| e.to_string())?;
         let mut errs = [Vec::new(), Vec::new()];
+        let mut swapped = [0usize; 2];
         let mut failures = 0;
         for a in 0..attempts {
             scene.set_seed(1000 + a as u64);
@@ -138,7 +168,9 @@ pub fn run(
                 Ok((e, _)) => {
                     for (j, m) in [Method::Paper, Method::Accurate].into_iter().enumerate() {
                         let s = e.segment(m);
-                        errs[j].extend(corner_errors(s.start, s.end, &truth));
+                        let c = corner_errors(s.start, s.end, &truth);
+                        errs[j].extend(c.both());
+                        swapped[j] += c.swapped as usize;
                     }
                 }
                 Err(e) => {
@@ -149,7 +181,13 @@ pub fn run(
             progress.inc(1);
         }
         for (j, m) in [Method::Paper, Method::Accurate].into_iter().enumerate() {
-            out.push(stats(name, m, std::mem::take(&mut errs[j]), failures));
+            out.push(stats(
+                name,
+                m,
+                std::mem::take(&mut errs[j]),
+                failures,
+                swapped[j],
+            ));
         }
     }
     Ok(out)
@@ -158,7 +196,7 @@ pub fn run(
 /// The Table 1 text: ours beside the paper's.
 pub fn table(rows: &[Stats]) -> String {
     let mut s = format!(
-        "{:<20} {:<9} {:>6} {:>9} {:>8} {:>10} {:>9} | {:>10} {:>8} {:>10}\n",
+        "{:<20} {:<9} {:>6} {:>9} {:>8} {:>10} {:>9} {:>8} | {:>10} {:>8} {:>10}\n",
         "scene",
         "method",
         "n",
@@ -166,6 +204,7 @@ pub fn table(rows: &[Stats]) -> String {
         "σ mm",
         "mean+3σ",
         "failures",
+        "swapped",
         "paper mean",
         "paper σ",
         "paper m+3σ"
@@ -174,7 +213,7 @@ pub fn table(rows: &[Stats]) -> String {
         let p = PAPER.iter().find(|p| p.0 == r.scene);
         let (pm, ps) = p.map(|p| (p.1, p.2)).unwrap_or((f64::NAN, f64::NAN));
         s += &format!(
-            "{:<20} {:<9} {:>6} {:>9.2} {:>8.2} {:>10.2} {:>9} | {:>10.2} {:>8.2} {:>10.2}\n",
+            "{:<20} {:<9} {:>6} {:>9.2} {:>8.2} {:>10.2} {:>9} {:>8} | {:>10.2} {:>8.2} {:>10.2}\n",
             r.scene,
             format!("{:?}", r.method).to_lowercase(),
             r.errors_mm.len(),
@@ -182,10 +221,49 @@ pub fn table(rows: &[Stats]) -> String {
             r.std_mm,
             r.repeatability_mm,
             r.failures,
+            r.swapped,
             pm,
             ps,
             pm + 3.0 * ps
         );
     }
     s
+}
+
+/// The corner errors as a strip plot (PNG bytes): a row per scene and variant, the mean,
+/// mean + 3σ and the paper's mean as marks.
+pub fn plot(rows: &[Stats]) -> Result<Vec<u8>, String> {
+    use crate::viz::plot::{strip_plot, StripPlot, StripRow};
+    let x_max = rows
+        .iter()
+        .flat_map(|r| r.errors_mm.iter().copied().chain([r.repeatability_mm]))
+        .chain(PAPER.iter().map(|p| p.1 + 3.0 * p.2))
+        .filter(|v| v.is_finite())
+        .fold(10.0f64, f64::max)
+        .min(60.0);
+    strip_plot(&StripPlot {
+        title: "Corner-point error per attempt (the paper's Table 1)".into(),
+        x_desc: "corner distance from truth (mm)".into(),
+        series: vec!["accurate variant".into(), "paper variant".into()],
+        marks: vec!["mean".into(), "mean + 3σ".into(), "paper's mean".into()],
+        x_max,
+        rows: rows
+            .iter()
+            .map(|s| StripRow {
+                label: format!("{} ({:?})", s.scene, s.method).to_lowercase(),
+                series: (s.method == Method::Paper) as usize,
+                values: s.errors_mm.clone(),
+                marks: [(0, s.mean_mm), (1, s.repeatability_mm)]
+                    .into_iter()
+                    .chain(PAPER.iter().find(|p| p.0 == s.scene).map(|p| (2, p.1)))
+                    .collect(),
+            })
+            .collect(),
+    })
+}
+
+/// The corner errors of a teach-in's accurate segment against the truth.
+pub fn teach_errors(r: &crate::teach::run::TeachResult, t: &Truth) -> Option<CornerErrors> {
+    let s = r.edge.as_ref()?.segment(Method::Accurate);
+    Some(corner_errors(s.start, s.end, t))
 }

@@ -6,8 +6,8 @@
 //! outside it. Only the small state is read back between iterations.
 
 use super::{GpuContext, GpuError};
+use crate::normal_frame::NormalFrame;
 use crate::params::{GrowState, GrowUniform};
-use crate::plane::NormalFrame;
 use std::sync::Arc;
 
 /// Structs shared by the grow stages, prepended to each.

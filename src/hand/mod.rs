@@ -6,6 +6,7 @@
 pub mod contour;
 pub mod gesture;
 pub mod palm;
+pub mod track;
 
 use crate::frame::{Body, Frame, Intrinsics, TrackingState};
 use contour::{convex_hull, outer_contour, Mask};

@@ -176,6 +176,12 @@ impl Input {
         self.len() == 0
     }
 
+    /// True when some frame carries a skeleton (only sessions can).
+    pub fn has_bodies(&self) -> bool {
+        self.session()
+            .is_some_and(|s| s.doc.frames.iter().any(|f| !f.bodies.is_empty()))
+    }
+
     /// The session when the input is one.
     pub fn session(&self) -> Option<&Session> {
         match &self.source {

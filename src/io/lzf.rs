@@ -1,5 +1,8 @@
 //! LZF (liblzf) compression, as used by PCL's `binary_compressed` PCD encoding.
 
+/// The most one byte of LZF input can expand to (a 2-byte back reference yields 264 bytes).
+pub const MAX_RATIO: usize = 132;
+
 /// Decompresses `input` into exactly `out_len` bytes.
 ///
 /// # Errors

@@ -1,13 +1,18 @@
 //! File formats: the session recording directory, 16-bit depth PNGs (mm, TUM, any unit), organized PCD.
 
+pub mod info;
 pub mod input;
 pub mod lzf;
+pub mod output;
 pub mod pcd;
 pub mod png;
 pub mod session;
+pub mod source;
 
 pub use input::{Input, InputOptions};
+pub use output::Outputs;
 pub use session::{Session, SessionWriter, SESSION_FORMAT};
+pub use source::{FrameSource, InputSource};
 
 use std::path::{Path, PathBuf};
 

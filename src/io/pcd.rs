@@ -39,13 +39,22 @@ fn field_err(path: &Path, msg: impl Into<String>) -> IoError {
 ///
 /// # Errors
 /// Header lines missing or malformed, fields of an unknown type or size, no x/y/z, data shorter
-/// than the header announces, or corrupt compressed data.
+/// than the header announces, sizes beyond [`crate::limits`], or corrupt compressed data.
 pub fn read(path: &Path) -> Result<Cloud, IoError> {
-    let bytes = std::fs::read(path).map_err(|e| IoError::os(path, e))?;
+    let bytes = crate::limits::read_capped(path, crate::limits::MAX_FILE_BYTES)
+        .map_err(|e| IoError::os(path, e))?;
     parse(path, &bytes)
 }
 
-fn parse(path: &Path, bytes: &[u8]) -> Result<Cloud, IoError> {
+/// Largest size of one point's record, bytes (far beyond any real PCD's fields).
+const MAX_STRIDE: usize = 4096;
+
+/// Largest decompressed `binary_compressed` payload, bytes.
+const MAX_DECOMPRESSED: usize = 2 << 30;
+
+/// Parses PCD bytes; `path` names the source in errors. Every header number is checked before
+/// it sizes anything, so no input panics or allocates more than its data can fill.
+pub fn parse(path: &Path, bytes: &[u8]) -> Result<Cloud, IoError> {
     let mut pos = 0usize;
     let mut fields: Vec<String> = Vec::new();
     let mut sizes: Vec<usize> = Vec::new();
@@ -72,6 +81,12 @@ fn parse(path: &Path, bytes: &[u8]) -> Result<Cloud, IoError> {
         let mut it = line.split_whitespace();
         let key = it.next().unwrap_or("").to_ascii_uppercase();
         let rest: Vec<&str> = it.collect();
+        if rest.len() > 4096 {
+            return Err(IoError::format(
+                path,
+                format!("{key}: more than 4096 entries"),
+            ));
+        }
         let num = |s: &str| -> Result<usize, IoError> {
             s.parse::<usize>()
                 .map_err(|_| IoError::format(path, format!("{key}: '{s}' is not a count")))
@@ -152,7 +167,7 @@ fn parse(path: &Path, bytes: &[u8]) -> Result<Cloud, IoError> {
             'I' | 'U' => matches!(f.size, 1 | 2 | 4 | 8),
             _ => false,
         };
-        if !ok || f.count == 0 {
+        if !ok || f.count == 0 || f.count > MAX_STRIDE {
             return Err(field_err(
                 path,
                 format!(
@@ -162,20 +177,33 @@ fn parse(path: &Path, bytes: &[u8]) -> Result<Cloud, IoError> {
             ));
         }
     }
+    // Sizes: every product and sum checked, the image within the limits.
     let width = width.ok_or_else(|| IoError::format(path, "no WIDTH line"))?;
     let height = height.unwrap_or(1);
-    let n = points.unwrap_or(width * height);
-    if n != width * height || n == 0 {
+    crate::limits::check_size(width as u64, height as u64)
+        .map_err(|m| IoError::format(path, format!("WIDTH {width} HEIGHT {height}: {m}")))?;
+    let n = width * height; // both ≤ MAX_SIDE: no overflow
+    if points.is_some_and(|p| p != n) {
         return Err(IoError::format(
             path,
-            format!("POINTS {n} is not WIDTH×HEIGHT = {width}×{height}"),
+            format!(
+                "POINTS {} is not WIDTH×HEIGHT = {width}×{height}",
+                points.unwrap_or(0)
+            ),
         ));
     }
-    if n > 64 << 20 {
-        return Err(IoError::format(
-            path,
-            format!("{n} points is more than this reader accepts"),
-        ));
+    let mut offsets = Vec::with_capacity(fields.len());
+    let mut stride = 0usize;
+    for f in &fields {
+        offsets.push(stride);
+        stride = f
+            .size
+            .checked_mul(f.count)
+            .and_then(|b| stride.checked_add(b))
+            .filter(|&s| s <= MAX_STRIDE)
+            .ok_or_else(|| {
+                IoError::format(path, format!("a point's fields exceed {MAX_STRIDE} bytes"))
+            })?;
     }
     let idx = |name: &str| -> Result<usize, IoError> {
         let i = fields.iter().position(|f| f.name == name).ok_or_else(|| {
@@ -193,17 +221,8 @@ fn parse(path: &Path, bytes: &[u8]) -> Result<Cloud, IoError> {
         Ok(i)
     };
     let xyz = [idx("x")?, idx("y")?, idx("z")?];
-    let stride: usize = fields.iter().map(|f| f.size * f.count).sum();
-    let offsets: Vec<usize> = fields
-        .iter()
-        .scan(0, |acc, f| {
-            let o = *acc;
-            *acc += f.size * f.count;
-            Some(o)
-        })
-        .collect();
     let data = &bytes[pos..];
-    let mut pts = vec![[f32::NAN; 3]; n];
+    let need = n * stride; // ≤ MAX_PIXELS · MAX_STRIDE: fits in usize on 64-bit
     let read_f = |b: &[u8], size: usize| -> f32 {
         if size == 4 {
             f32::from_le_bytes([b[0], b[1], b[2], b[3]])
@@ -211,12 +230,23 @@ fn parse(path: &Path, bytes: &[u8]) -> Result<Cloud, IoError> {
             f64::from_le_bytes([b[0], b[1], b[2], b[3], b[4], b[5], b[6], b[7]]) as f32
         }
     };
-    match encoding {
+    let pts = match encoding {
         Encoding::Ascii => {
+            let per_point: usize = fields.iter().map(|f| f.count).sum();
+            // Every value takes at least two bytes (a digit and a separator): a header claiming
+            // more points than the data can hold is refused before the points are allocated.
+            if data.len() / 2 < n.saturating_mul(per_point) {
+                return Err(IoError::format(
+                    path,
+                    format!(
+                        "ascii data is {} bytes, too short for {n} points",
+                        data.len()
+                    ),
+                ));
+            }
             let text = std::str::from_utf8(data)
                 .map_err(|_| IoError::format(path, "ascii data is not text"))?;
             let mut lines = text.lines().filter(|l| !l.trim().is_empty());
-            let per_point: usize = fields.iter().map(|f| f.count).sum();
             let col: Vec<usize> = fields
                 .iter()
                 .scan(0, |acc, f| {
@@ -225,6 +255,7 @@ fn parse(path: &Path, bytes: &[u8]) -> Result<Cloud, IoError> {
                     Some(o)
                 })
                 .collect();
+            let mut pts = vec![[f32::NAN; 3]; n];
             for (i, p) in pts.iter_mut().enumerate() {
                 let line = lines.next().ok_or_else(|| {
                     IoError::format(path, format!("data ends after {i} of {n} points"))
@@ -247,24 +278,26 @@ fn parse(path: &Path, bytes: &[u8]) -> Result<Cloud, IoError> {
                     };
                 }
             }
+            pts
         }
         Encoding::Binary => {
-            if data.len() < n * stride {
+            if data.len() < need {
                 return Err(IoError::format(
                     path,
                     format!(
-                        "binary data is {} bytes, {n} points need {}",
-                        data.len(),
-                        n * stride
+                        "binary data is {} bytes, {n} points need {need}",
+                        data.len()
                     ),
                 ));
             }
-            for (i, p) in pts.iter_mut().enumerate() {
-                for (k, &fi) in xyz.iter().enumerate() {
-                    let o = i * stride + offsets[fi];
-                    p[k] = read_f(&data[o..], fields[fi].size);
-                }
-            }
+            (0..n)
+                .map(|i| {
+                    std::array::from_fn(|k| {
+                        let fi = xyz[k];
+                        read_f(&data[i * stride + offsets[fi]..], fields[fi].size)
+                    })
+                })
+                .collect()
         }
         Encoding::BinaryCompressed => {
             if data.len() < 8 {
@@ -275,7 +308,7 @@ fn parse(path: &Path, bytes: &[u8]) -> Result<Cloud, IoError> {
             }
             let csize = u32::from_le_bytes([data[0], data[1], data[2], data[3]]) as usize;
             let usize_ = u32::from_le_bytes([data[4], data[5], data[6], data[7]]) as usize;
-            if data.len() < 8 + csize {
+            if data.len() - 8 < csize {
                 return Err(IoError::format(
                     path,
                     format!(
@@ -284,24 +317,33 @@ fn parse(path: &Path, bytes: &[u8]) -> Result<Cloud, IoError> {
                     ),
                 ));
             }
-            if usize_ != n * stride {
+            if usize_ != need {
                 return Err(IoError::format(
                     path,
                     format!("uncompressed size {usize_} is not {n} points × {stride} bytes"),
                 ));
             }
+            // LZF expands at most about 132-fold (a 2-byte back reference yields ≤ 264 bytes).
+            if usize_ > csize.saturating_mul(lzf::MAX_RATIO) + 64 || usize_ > MAX_DECOMPRESSED {
+                return Err(IoError::format(
+                    path,
+                    format!("{csize} compressed bytes cannot hold {usize_} bytes of points"),
+                ));
+            }
             let raw = lzf::decompress(&data[8..8 + csize], usize_)
                 .map_err(|m| IoError::format(path, format!("corrupt compressed data: {m}")))?;
             // Compressed PCDs store each field for all points in turn (structure of arrays).
-            for (k, &fi) in xyz.iter().enumerate() {
-                let base = n * offsets[fi];
-                let sz = fields[fi].size;
-                for (i, p) in pts.iter_mut().enumerate() {
-                    p[k] = read_f(&raw[base + i * sz..], sz);
-                }
-            }
+            (0..n)
+                .map(|i| {
+                    std::array::from_fn(|k| {
+                        let fi = xyz[k];
+                        let sz = fields[fi].size;
+                        read_f(&raw[n * offsets[fi] + i * sz..], sz)
+                    })
+                })
+                .collect()
         }
-    }
+    };
     Ok(Cloud {
         width: width as u32,
         height: height as u32,

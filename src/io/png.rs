@@ -24,12 +24,21 @@ pub enum PngKind {
     Other(String),
 }
 
+/// Decoding limits: images above [`crate::limits::MAX_SIDE`] on a side are refused from their
+/// header, before any pixel memory is allocated.
+fn limits() -> image::Limits {
+    let mut l = image::Limits::default();
+    l.max_image_width = Some(crate::limits::MAX_SIDE);
+    l.max_image_height = Some(crate::limits::MAX_SIDE);
+    l.max_alloc = Some(crate::limits::MAX_PIXELS as u64 * 8);
+    l
+}
+
 /// Reads the PNG header only and says what it holds.
 pub fn probe(path: &Path) -> Result<(u32, u32, PngKind), IoError> {
-    let reader = image::ImageReader::open(path)
-        .map_err(|e| IoError::os(path, e))?
-        .with_guessed_format()
-        .map_err(|e| IoError::os(path, e))?;
+    let f = std::fs::File::open(path).map_err(|e| IoError::os(path, e))?;
+    let reader =
+        image::ImageReader::with_format(std::io::BufReader::new(f), image::ImageFormat::Png);
     let dec = reader.into_decoder().map_err(|e| png_err(path, e))?;
     use image::ImageDecoder;
     let (w, h) = dec.dimensions();
@@ -53,15 +62,28 @@ fn png_err(path: &Path, e: image::ImageError) -> IoError {
 /// # Errors
 /// Missing, corrupt or truncated files, and images that are not 16-bit single-channel.
 pub fn read_depth(path: &Path, unit_mm: f64) -> Result<DepthImage, IoError> {
+    let bytes = crate::limits::read_capped(path, crate::limits::MAX_FILE_BYTES)
+        .map_err(|e| IoError::os(path, e))?;
+    decode_depth(path, &bytes, unit_mm)
+}
+
+/// Decodes 16-bit grayscale PNG bytes in units of `unit_mm` millimetres to whole millimetres;
+/// `path` names the source in errors. Never panics, whatever the bytes.
+///
+/// # Errors
+/// Bytes that are not a PNG, a truncated or corrupt stream, an image larger than
+/// [`crate::limits::MAX_SIDE`] on a side, and images that are not 16-bit single-channel.
+pub fn decode_depth(path: &Path, bytes: &[u8], unit_mm: f64) -> Result<DepthImage, IoError> {
     if !(unit_mm.is_finite() && unit_mm > 0.0) {
         return Err(IoError::format(
             path,
             format!("depth unit {unit_mm} mm is not a positive number"),
         ));
     }
-    let bytes = std::fs::read(path).map_err(|e| IoError::os(path, e))?;
-    let img = image::load_from_memory_with_format(&bytes, image::ImageFormat::Png)
-        .map_err(|e| png_err(path, e))?;
+    let mut reader =
+        image::ImageReader::with_format(std::io::Cursor::new(bytes), image::ImageFormat::Png);
+    reader.limits(limits());
+    let img = reader.decode().map_err(|e| png_err(path, e))?;
     let (w, h) = (img.width(), img.height());
     let raw = match img {
         image::DynamicImage::ImageLuma16(buf) => buf.into_raw(),
@@ -124,8 +146,8 @@ pub fn write_depth(path: &Path, width: u32, height: u32, depth: &[u16]) -> Resul
     super::write_atomic(path, &bytes)
 }
 
-/// Writes an 8-bit RGB image (for previews and overlays), atomically.
-pub fn write_rgb(path: &Path, width: u32, height: u32, rgb: &[u8]) -> Result<(), IoError> {
+/// Encodes an 8-bit RGB image as PNG bytes.
+pub fn encode_rgb(width: u32, height: u32, rgb: &[u8]) -> Result<Vec<u8>, String> {
     let mut out = Vec::new();
     let enc = image::codecs::png::PngEncoder::new_with_quality(
         &mut out,
@@ -134,6 +156,12 @@ pub fn write_rgb(path: &Path, width: u32, height: u32, rgb: &[u8]) -> Result<(),
     );
     use image::ImageEncoder;
     enc.write_image(rgb, width, height, image::ExtendedColorType::Rgb8)
-        .map_err(|e| IoError::format(path, e.to_string()))?;
+        .map_err(|e| e.to_string())?;
+    Ok(out)
+}
+
+/// Writes an 8-bit RGB image (for previews and overlays), atomically.
+pub fn write_rgb(path: &Path, width: u32, height: u32, rgb: &[u8]) -> Result<(), IoError> {
+    let out = encode_rgb(width, height, rgb).map_err(|m| IoError::format(path, m))?;
     super::write_atomic(path, &out)
 }

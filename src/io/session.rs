@@ -93,8 +93,30 @@ impl Session {
     /// named inside the directory.
     pub fn open(dir: &Path) -> Result<Session, IoError> {
         let path = dir.join("session.json");
-        let text = std::fs::read_to_string(&path).map_err(|e| IoError::os(&path, e))?;
-        let doc: SessionDoc = serde_json::from_str(&text)
+        let text = crate::limits::read_text(&path).map_err(|e| IoError::os(&path, e))?;
+        let s = Session::parse(dir, &text)?;
+        // The first frame's header must match the intrinsics before anything is sized by them.
+        let first = dir.join(&s.doc.frames[0].depth);
+        let (w, h, _) = png::probe(&first)?;
+        let k = &s.doc.intrinsics;
+        if (w, h) != (k.width, k.height) {
+            return Err(IoError::WrongSize {
+                path: first,
+                got_w: w,
+                got_h: h,
+                want_w: k.width,
+                want_h: k.height,
+            });
+        }
+        Ok(s)
+    }
+
+    /// Parses and checks session.json text of the session at `dir` (no file is opened): format
+    /// string, intrinsics, at least one frame and at most [`crate::limits::MAX_FRAMES`], frame
+    /// files named inside the directory, finite times and joint positions, known joint names.
+    pub fn parse(dir: &Path, text: &str) -> Result<Session, IoError> {
+        let path = dir.join("session.json");
+        let doc: SessionDoc = serde_json::from_str(text)
             .map_err(|e| IoError::format(&path, format!("not a valid session.json: {e}")))?;
         if doc.format != SESSION_FORMAT {
             return Err(IoError::format(
@@ -105,6 +127,19 @@ impl Session {
         doc.intrinsics
             .validate()
             .map_err(|m| IoError::format(&path, format!("intrinsics: {m}")))?;
+        if doc.frames.is_empty() {
+            return Err(IoError::format(&path, "the session lists no frames"));
+        }
+        if doc.frames.len() > crate::limits::MAX_FRAMES {
+            return Err(IoError::format(
+                &path,
+                format!(
+                    "{} frames, more than the {} this program reads",
+                    doc.frames.len(),
+                    crate::limits::MAX_FRAMES
+                ),
+            ));
+        }
         for f in &doc.frames {
             if f.depth.contains("..") || Path::new(&f.depth).is_absolute() {
                 return Err(IoError::format(
@@ -190,7 +225,7 @@ impl Session {
         if !path.exists() {
             return Ok(None);
         }
-        let text = std::fs::read_to_string(&path).map_err(|e| IoError::os(&path, e))?;
+        let text = crate::limits::read_text(&path).map_err(|e| IoError::os(&path, e))?;
         serde_json::from_str(&text)
             .map(Some)
             .map_err(|e| IoError::format(&path, format!("not a valid truth.json: {e}")))

@@ -4,31 +4,7 @@
 pub mod fit;
 pub mod seq;
 
-use crate::cpu::normals::Vec4;
-use crate::frame::Intrinsics;
-
-/// The paper's §4.2 "normal frame": filtered depth, vertex map and normals of one view.
-#[derive(Clone, Debug)]
-pub struct NormalFrame {
-    pub k: Intrinsics,
-    /// Filtered depth, mm (0 = invalid).
-    pub depth_mm: Vec<f32>,
-    /// Vertices, metres, w = validity.
-    pub vertices: Vec<Vec4>,
-    /// Unit normals facing the camera, w = validity.
-    pub normals: Vec<Vec4>,
-}
-
-impl NormalFrame {
-    /// Pixel index of (u, v).
-    pub fn idx(&self, u: u32, v: u32) -> usize {
-        v as usize * self.k.width as usize + u as usize
-    }
-    /// True when pixel `i` has a normal.
-    pub fn has_normal(&self, i: usize) -> bool {
-        self.normals[i][3] > 0.0
-    }
-}
+pub use crate::normal_frame::NormalFrame;
 
 /// Region-growing thresholds (the paper's §4.2; the values are ours, tuned on the scenes).
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
@@ -295,78 +271,6 @@ pub enum Grower {
     Sequential,
     /// Candidate mask + connected component + refit, iterated (GPU or its CPU reference).
     Parallel,
-}
-
-/// Makes normal frames from depth frames, with its preprocessor (and, on the GPU, its
-/// pipelines and buffers) created once and reused for every normal frame.
-pub enum NormalFrameBuilder {
-    Cpu(crate::cpu::preprocess::CpuPreprocessor),
-    Gpu(crate::gpu::FramePipeline),
-}
-
-impl NormalFrameBuilder {
-    /// On the GPU when `gpu` is given, else on the CPU.
-    pub fn new(
-        k: crate::frame::Intrinsics,
-        cfg: crate::params::PreprocessConfig,
-        gpu: Option<&std::sync::Arc<crate::gpu::GpuContext>>,
-    ) -> Result<Self, crate::cpu::preprocess::PreprocessError> {
-        Ok(match gpu {
-            Some(ctx) => {
-                NormalFrameBuilder::Gpu(crate::gpu::FramePipeline::new(ctx.clone(), k, cfg)?)
-            }
-            None => NormalFrameBuilder::Cpu(crate::cpu::preprocess::CpuPreprocessor::new(k, cfg)?),
-        })
-    }
-
-    /// The normal frame of `frames` (the first N of them are averaged).
-    pub fn build(
-        &mut self,
-        frames: &[&[u16]],
-    ) -> Result<NormalFrame, crate::cpu::preprocess::PreprocessError> {
-        use crate::cpu::preprocess::{PreprocessError, Want};
-        if frames.is_empty() {
-            return Err(PreprocessError::Empty);
-        }
-        let (k, n) = match self {
-            NormalFrameBuilder::Cpu(p) => (p.intrinsics(), p.config().frames as usize),
-            NormalFrameBuilder::Gpu(p) => (p.intrinsics(), p.config().frames as usize),
-        };
-        let take = frames.len().min(n);
-        let o = match self {
-            NormalFrameBuilder::Cpu(p) => {
-                p.reset();
-                for f in &frames[..take] {
-                    p.push(f)?;
-                }
-                p.run(Want::NORMAL_FRAME)?
-            }
-            NormalFrameBuilder::Gpu(p) => {
-                p.reset();
-                for f in &frames[..take] {
-                    p.push(f)?;
-                }
-                p.run(Want::NORMAL_FRAME)?
-            }
-        };
-        Ok(NormalFrame {
-            k,
-            depth_mm: o.filtered.unwrap_or_default().to_vec(),
-            vertices: o.vertices.unwrap_or_default().to_vec(),
-            normals: o.normals.unwrap_or_default().to_vec(),
-        })
-    }
-}
-
-/// Builds one normal frame from depth frames (the first `cfg.frames` are averaged) on the GPU
-/// when `gpu` is given, else on the CPU. Callers that make many keep a [`NormalFrameBuilder`].
-pub fn normal_frame(
-    k: crate::frame::Intrinsics,
-    frames: &[&[u16]],
-    cfg: crate::params::PreprocessConfig,
-    gpu: Option<&std::sync::Arc<crate::gpu::GpuContext>>,
-) -> Result<NormalFrame, crate::cpu::preprocess::PreprocessError> {
-    NormalFrameBuilder::new(k, cfg, gpu)?.build(frames)
 }
 
 /// Grows one region with the chosen grower; a region that comes out too small (noisy surfaces

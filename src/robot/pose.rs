@@ -55,9 +55,31 @@ impl Pose {
     }
 }
 
+/// Which frame a path's coordinates are in.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum PathFrame {
+    /// The camera's optical frame: no calibration was applied. Not for a robot.
+    Camera,
+    /// The robot's base frame, through a camera → base calibration.
+    RobotBase,
+}
+
+impl PathFrame {
+    /// For program headers and printouts.
+    pub fn describe(self) -> &'static str {
+        match self {
+            PathFrame::Camera => "camera frame, NOT CALIBRATED: do not run on a robot",
+            PathFrame::RobotBase => "robot base frame",
+        }
+    }
+}
+
 /// A linear glue/weld path: approach, start, end, retreat, with speeds.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Path {
+    /// The frame of every pose.
+    pub frame: PathFrame,
     pub approach: Pose,
     pub start: Pose,
     pub end: Pose,
@@ -70,6 +92,10 @@ pub struct Path {
     pub accel: f64,
 }
 
+/// The smallest angle between the two surfaces of a fillet, degrees: below it their
+/// intersection (and the tool's bisector) is not determined well enough to move a robot on.
+pub const MIN_PLANE_ANGLE_DEG: f64 = 10.0;
+
 /// Why no tool orientation exists.
 #[derive(Debug, thiserror::Error, PartialEq)]
 pub enum PoseError {
@@ -77,25 +103,58 @@ pub enum PoseError {
     ZeroEdge,
     #[error("the surface normals are (anti-)parallel: no corner to point into")]
     ParallelNormals,
+    #[error("{what} is not a finite, non-zero vector: {v:?}")]
+    BadVector { what: &'static str, v: [f64; 3] },
+    #[error(
+        "the surfaces are only {angle:.1}° apart, at least {min:.0}° are needed for a fillet path"
+    )]
+    PlanesTooClose { angle: f64, min: f64 },
+}
+
+fn unit(what: &'static str, v: [f64; 3]) -> Result<Vector3<f64>, PoseError> {
+    let x = Vector3::from(v);
+    if !v.iter().all(|c| c.is_finite()) || !(x.norm() > 1e-9) || !x.norm().is_finite() {
+        return Err(PoseError::BadVector { what, v });
+    }
+    Ok(x.normalize())
+}
+
+fn finite_point(what: &'static str, v: [f64; 3]) -> Result<Vector3<f64>, PoseError> {
+    if !v.iter().all(|c| c.is_finite()) {
+        return Err(PoseError::BadVector { what, v });
+    }
+    Ok(Vector3::from(v))
 }
 
 /// Tool rotation for a fillet between surfaces with outward normals `n1`, `n2` along the edge
 /// `start → end`: z = −normalize(n1 + n2), x = edge direction made perpendicular to z, y = z × x.
+///
+/// # Errors
+/// Non-finite or zero vectors, a zero-length edge, surfaces less than
+/// [`MIN_PLANE_ANGLE_DEG`] apart (as planes, either normal sign) or anti-parallel normals.
 pub fn fillet_rotation(
     n1: [f64; 3],
     n2: [f64; 3],
     start: [f64; 3],
     end: [f64; 3],
 ) -> Result<Matrix3<f64>, PoseError> {
-    let e = Vector3::from(end) - Vector3::from(start);
-    if e.norm() < 1e-9 {
+    let (a, b) = (unit("normal 1", n1)?, unit("normal 2", n2)?);
+    let e = finite_point("end", end)? - finite_point("start", start)?;
+    if !(e.norm() >= 1e-9) {
         return Err(PoseError::ZeroEdge);
     }
-    let b = Vector3::from(n1).normalize() + Vector3::from(n2).normalize();
-    if b.norm() < 1e-6 {
+    let angle = a.dot(&b).abs().min(1.0).acos().to_degrees();
+    if angle < MIN_PLANE_ANGLE_DEG {
+        return Err(PoseError::PlanesTooClose {
+            angle,
+            min: MIN_PLANE_ANGLE_DEG,
+        });
+    }
+    let bis = a + b;
+    if bis.norm() < 1e-6 {
         return Err(PoseError::ParallelNormals);
     }
-    let z = -b.normalize();
+    let z = -bis.normalize();
     let x = e - z * e.dot(&z);
     if x.norm() < 1e-9 {
         return Err(PoseError::ParallelNormals);
@@ -105,9 +164,11 @@ pub fn fillet_rotation(
     Ok(Matrix3::from_columns(&[x, y, z]))
 }
 
-/// The path for an edge in the robot base frame: tool orientation from the normals, approach and
-/// retreat `offset` metres back along the tool axis.
+/// The path for an edge in `frame`: tool orientation from the normals, approach and retreat
+/// `offset` metres back along the tool axis.
+#[allow(clippy::too_many_arguments)]
 pub fn fillet_path(
+    frame: PathFrame,
     n1: [f64; 3],
     n2: [f64; 3],
     start: [f64; 3],
@@ -120,6 +181,7 @@ pub fn fillet_path(
     let s = Pose::from_matrix(start, &r);
     let e = Pose::from_matrix(end, &r);
     Ok(Path {
+        frame,
         approach: s.along_tool_z(-offset),
         start: s,
         end: e,
@@ -129,6 +191,36 @@ pub fn fillet_path(
         accel: 0.5,
     })
 }
+
+/// The path along a camera-frame edge (`start → end` between surfaces with normals `n`), put
+/// into the robot base frame by `calib` when given (else it stays in the camera frame and says
+/// so): the fillet orientation, `offset` metres approach and retreat, process `speed`.
+pub fn edge_path(
+    n: [[f64; 3]; 2],
+    start: [f64; 3],
+    end: [f64; 3],
+    calib: Option<&super::Transform>,
+    offset: f64,
+    speed: f64,
+) -> Result<Path, PoseError> {
+    let (c, frame) = match calib {
+        Some(c) => (*c, PathFrame::RobotBase),
+        None => (super::Transform::identity(), PathFrame::Camera),
+    };
+    fillet_path(
+        frame,
+        c.rotate(n[0]),
+        c.rotate(n[1]),
+        c.apply(start),
+        c.apply(end),
+        offset,
+        speed,
+        TRAVEL_SPEED,
+    )
+}
+
+/// Approach and retreat speed, m/s.
+pub const TRAVEL_SPEED: f64 = 0.25;
 
 #[cfg(test)]
 mod tests {
@@ -155,10 +247,35 @@ mod tests {
             (back.position[0] - 0.05 * s).abs() < 1e-12
                 && (back.position[2] - 0.05 * s).abs() < 1e-12
         );
-        assert_eq!(
+        assert!(matches!(
             fillet_rotation([0.0, 0.0, 1.0], [0.0, 0.0, -1.0], [0.0; 3], [1.0, 0.0, 0.0]),
-            Err(PoseError::ParallelNormals)
-        );
+            Err(PoseError::PlanesTooClose { .. })
+        ));
+        // A zero normal (a corrupt edge JSON) and a non-finite end are errors, not NaN poses.
+        assert!(matches!(
+            fillet_rotation([0.0; 3], [1.0, 0.0, 0.0], [0.0; 3], [0.0, 1.0, 0.0]),
+            Err(PoseError::BadVector { .. })
+        ));
+        assert!(matches!(
+            fillet_rotation(
+                [0.0, 0.0, 1.0],
+                [1.0, 0.0, 0.0],
+                [0.0; 3],
+                [f64::NAN, 1.0, 0.0]
+            ),
+            Err(PoseError::BadVector { .. })
+        ));
+        // Planes 5° apart: too close to say where they meet.
+        let t = 5f64.to_radians();
+        assert!(matches!(
+            fillet_rotation(
+                [0.0, 0.0, 1.0],
+                [t.sin(), 0.0, t.cos()],
+                [0.0; 3],
+                [0.0, 1.0, 0.0]
+            ),
+            Err(PoseError::PlanesTooClose { .. })
+        ));
         assert_eq!(
             fillet_rotation([0.0, 0.0, 1.0], [1.0, 0.0, 0.0], [0.0; 3], [0.0; 3]),
             Err(PoseError::ZeroEdge)

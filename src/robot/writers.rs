@@ -35,7 +35,8 @@ fn ur_pose(p: &Pose) -> String {
 pub fn urscript(path: &Path) -> String {
     let (a, vt, vp) = (path.accel, path.travel_speed, path.speed);
     format!(
-        "def pointpath_path():\n  # pointpath: linear path taught by pointing (base frame, m and rad)\n  movel({}, a={a:.3}, v={vt:.3})  # approach\n  movel({}, a={a:.3}, v={vt:.3})  # start\n  movel({}, a={a:.3}, v={vp:.3})  # end\n  movel({}, a={a:.3}, v={vt:.3})  # retreat\nend\n",
+        "def pointpath_path():\n  # pointpath: linear path taught by pointing ({}, m and rad)\n  movel({}, a={a:.3}, v={vt:.3})  # approach\n  movel({}, a={a:.3}, v={vt:.3})  # start\n  movel({}, a={a:.3}, v={vp:.3})  # end\n  movel({}, a={a:.3}, v={vt:.3})  # retreat\nend\n",
+        path.frame.describe(),
         ur_pose(&path.approach),
         ur_pose(&path.start),
         ur_pose(&path.end),
@@ -52,7 +53,8 @@ fn krl_frame(p: &Pose) -> String {
 /// A KUKA KRL `.src` program of four `LIN` moves with `$VEL.CP` in m/s.
 pub fn krl(path: &Path) -> String {
     format!(
-        "DEF pointpath_path()\n  ; pointpath: linear path taught by pointing (base frame, mm and degrees)\n  $VEL.CP = {vt:.3}\n  LIN {}\n  LIN {}\n  $VEL.CP = {vp:.3}\n  LIN {}\n  $VEL.CP = {vt:.3}\n  LIN {}\nEND\n",
+        "DEF pointpath_path()\n  ; pointpath: linear path taught by pointing ({}, mm and degrees)\n  $VEL.CP = {vt:.3}\n  LIN {}\n  LIN {}\n  $VEL.CP = {vp:.3}\n  LIN {}\n  $VEL.CP = {vt:.3}\n  LIN {}\nEND\n",
+        path.frame.describe(),
         krl_frame(&path.approach),
         krl_frame(&path.start),
         krl_frame(&path.end),
@@ -71,7 +73,8 @@ fn robtarget(p: &Pose) -> String {
 /// An ABB RAPID module with four robtargets and `MoveL`s (speeds in mm/s).
 pub fn rapid(path: &Path) -> String {
     format!(
-        "MODULE PointpathPath\n  ! pointpath: linear path taught by pointing (base frame, mm, quaternion w x y z)\n  CONST robtarget pApproach := {};\n  CONST robtarget pStart := {};\n  CONST robtarget pEnd := {};\n  CONST robtarget pRetreat := {};\n  CONST speeddata vTravel := [{:.0},500,5000,1000];\n  CONST speeddata vProcess := [{:.0},500,5000,1000];\n  PROC main()\n    MoveL pApproach, vTravel, z5, tool0;\n    MoveL pStart, vTravel, fine, tool0;\n    MoveL pEnd, vProcess, fine, tool0;\n    MoveL pRetreat, vTravel, z5, tool0;\n  ENDPROC\nENDMODULE\n",
+        "MODULE PointpathPath\n  ! pointpath: linear path taught by pointing ({}, mm, quaternion w x y z)\n  CONST robtarget pApproach := {};\n  CONST robtarget pStart := {};\n  CONST robtarget pEnd := {};\n  CONST robtarget pRetreat := {};\n  CONST speeddata vTravel := [{:.0},500,5000,1000];\n  CONST speeddata vProcess := [{:.0},500,5000,1000];\n  PROC main()\n    MoveL pApproach, vTravel, z5, tool0;\n    MoveL pStart, vTravel, fine, tool0;\n    MoveL pEnd, vProcess, fine, tool0;\n    MoveL pRetreat, vTravel, z5, tool0;\n  ENDPROC\nENDMODULE\n",
+        path.frame.describe(),
         robtarget(&path.approach),
         robtarget(&path.start),
         robtarget(&path.end),
@@ -85,7 +88,8 @@ pub fn rapid(path: &Path) -> String {
 /// edge, planes, quality figures).
 pub fn json(path: &Path, extra: serde_json::Value) -> String {
     let mut v = serde_json::json!({
-        "frame": "robot_base",
+        "frame": path.frame,
+        "calibrated": path.frame == super::pose::PathFrame::RobotBase,
         "units": {"length": "m", "quaternion": "x y z w", "speed": "m/s"},
         "approach": path.approach,
         "start": path.start,

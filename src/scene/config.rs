@@ -284,3 +284,148 @@ fn d_standoff() -> f64 {
 fn d_dir() -> [f64; 3] {
     [0.0, 0.0, 1.0]
 }
+
+/// Checks one number against its allowed range; the message names the key.
+fn num(key: &str, v: f64, lo: f64, hi: f64) -> Result<(), String> {
+    if !v.is_finite() {
+        return Err(format!("{key} = {v} is not a finite number"));
+    }
+    if v < lo || v > hi {
+        return Err(format!(
+            "{key} = {v} is outside the allowed range {lo} to {hi}"
+        ));
+    }
+    Ok(())
+}
+
+fn vec3(key: &str, v: &[f64; 3], lim: f64) -> Result<(), String> {
+    for (c, x) in ["x", "y", "z"].iter().zip(v) {
+        num(&format!("{key}.{c}"), *x, -lim, lim)?;
+    }
+    Ok(())
+}
+
+/// Largest coordinate a scene may use, metres.
+const WORLD_M: f64 = 1000.0;
+
+impl SceneConfig {
+    /// Checks every number of the scene against its allowed range (finite, and within what the
+    /// renderer models), naming the key of the first one that is not.
+    pub fn validate(&self) -> Result<(), String> {
+        num("fps", self.fps, 1.0, crate::limits::MAX_FPS)?;
+        num(
+            "duration_s",
+            self.duration_s,
+            1e-3,
+            crate::limits::MAX_DURATION_S,
+        )?;
+        let frames = self.duration_s * self.fps;
+        if frames > crate::limits::MAX_FRAMES as f64 {
+            return Err(format!(
+                "duration_s × fps = {frames:.0} frames, more than the {} allowed",
+                crate::limits::MAX_FRAMES
+            ));
+        }
+        let c = &self.camera;
+        vec3("camera.position", &c.position, WORLD_M)?;
+        vec3("camera.look_at", &c.look_at, WORLD_M)?;
+        num("camera.range_m[0]", c.range_m[0], 0.0, 100.0)?;
+        num("camera.range_m[1]", c.range_m[1], 0.0, 100.0)?;
+        if c.range_m[0] >= c.range_m[1] {
+            return Err(format!(
+                "camera.range_m = {:?}: the near limit must be below the far one",
+                c.range_m
+            ));
+        }
+        if let Some(k) = &c.intrinsics {
+            k.validate()
+                .map_err(|m| format!("camera.intrinsics: {m}"))?;
+        }
+        let n = &self.noise;
+        num("noise.axial_scale", n.axial_scale, 0.0, 100.0)?;
+        num("noise.lateral_px", n.lateral_px, 0.0, 10.0)?;
+        num("noise.flying_prob", n.flying_prob, 0.0, 1.0)?;
+        num("noise.flying_jump_m", n.flying_jump_m, 1e-4, 10.0)?;
+        num("noise.hand_jitter_m", n.hand_jitter_m, 0.0, 1.0)?;
+        for (name, m) in &self.materials {
+            let k = |f: &str| format!("materials.{name}.{f}");
+            num(&k("noise_scale"), m.noise_scale, 0.0, 100.0)?;
+            num(&k("dropout"), m.dropout, 0.0, 1.0)?;
+            num(&k("dropout_grazing"), m.dropout_grazing, 0.0, 1.0)?;
+            num(&k("saturation"), m.saturation, 0.0, 1.0)?;
+            num(&k("specular_deg"), m.specular_deg, 0.0, 90.0)?;
+            num(&k("outlier_prob"), m.outlier_prob, 0.0, 1.0)?;
+            num(&k("outlier_mm"), m.outlier_mm, 0.0, 10_000.0)?;
+            num(&k("multipath_mm"), m.multipath_mm, 0.0, 1000.0)?;
+            num(&k("multipath_range_m"), m.multipath_range_m, 1e-4, 10.0)?;
+        }
+        for (i, o) in self.objects.iter().enumerate() {
+            let k = |f: &str| format!("objects[{i}] ('{}').{f}", o.name());
+            match o {
+                ObjectConfig::Box {
+                    size,
+                    position,
+                    yaw_deg,
+                    ..
+                } => {
+                    vec3(&k("size"), size, 100.0)?;
+                    vec3(&k("position"), position, WORLD_M)?;
+                    num(&k("yaw_deg"), *yaw_deg, -3600.0, 3600.0)?;
+                }
+                ObjectConfig::Angle {
+                    length,
+                    flange,
+                    web,
+                    thickness,
+                    position,
+                    yaw_deg,
+                    ..
+                } => {
+                    num(&k("length"), *length, 0.0, 100.0)?;
+                    num(&k("flange"), *flange, 0.0, 100.0)?;
+                    num(&k("web"), *web, 0.0, 100.0)?;
+                    num(&k("thickness"), *thickness, 0.0, 100.0)?;
+                    vec3(&k("position"), position, WORLD_M)?;
+                    num(&k("yaw_deg"), *yaw_deg, -3600.0, 3600.0)?;
+                }
+                ObjectConfig::Table { height, .. } => {
+                    num(&k("height"), *height, -WORLD_M, WORLD_M)?
+                }
+                ObjectConfig::Wall { y, .. } => num(&k("y"), *y, -WORLD_M, WORLD_M)?,
+            }
+        }
+        if let Some(op) = &self.operator {
+            num("operator.position.x", op.position[0], -WORLD_M, WORLD_M)?;
+            num("operator.position.y", op.position[1], -WORLD_M, WORLD_M)?;
+            num("operator.facing_deg", op.facing_deg, -3600.0, 3600.0)?;
+            num("operator.height", op.height, 0.5, 2.5)?;
+            if op.keys.len() > crate::limits::MAX_FRAMES {
+                return Err(format!(
+                    "operator.keys: {} keyframes is too many",
+                    op.keys.len()
+                ));
+            }
+            for (i, key) in op.keys.iter().enumerate() {
+                let kk = |f: &str| format!("operator.keys[{i}].{f}");
+                num(&kk("t"), key.t, 0.0, crate::limits::MAX_DURATION_S)?;
+                if let Some(b) = key.body {
+                    num(&kk("body.x"), b[0], -WORLD_M, WORLD_M)?;
+                    num(&kk("body.y"), b[1], -WORLD_M, WORLD_M)?;
+                }
+                for (side, h) in [("right", &key.right), ("left", &key.left)] {
+                    let hk = |f: &str| kk(&format!("{side}.{f}"));
+                    if let Some(p) = &h.pos {
+                        vec3(&hk("pos"), p, WORLD_M)?;
+                    }
+                    if let Some(p) = &h.point_at {
+                        vec3(&hk("point_at"), p, WORLD_M)?;
+                    }
+                    num(&hk("standoff"), h.standoff, 0.0, 2.0)?;
+                    vec3(&hk("dir"), &h.dir, 1e6)?;
+                    num(&hk("roll_deg"), h.roll_deg, -3600.0, 3600.0)?;
+                }
+            }
+        }
+        Ok(())
+    }
+}

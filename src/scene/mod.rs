@@ -4,6 +4,7 @@ pub mod config;
 pub mod geom;
 pub mod noise;
 pub mod operator;
+pub mod record;
 pub mod render;
 
 pub use config::SceneConfig;

@@ -105,7 +105,7 @@ fn box_faces(c: DVec3, r: DMat3, h: DVec3) -> Vec<(&'static str, Face)> {
 impl Scene {
     /// Loads a scene file.
     pub fn load(path: &Path) -> Result<Scene, SceneError> {
-        let text = std::fs::read_to_string(path).map_err(|e| SceneError::Read {
+        let text = crate::limits::read_text(path).map_err(|e| SceneError::Read {
             path: path.into(),
             source: e,
         })?;
@@ -134,15 +134,8 @@ impl Scene {
             path: path.into(),
             msg,
         };
+        cfg.validate().map_err(invalid)?;
         let intrinsics = cfg.camera.intrinsics.unwrap_or(Intrinsics::KINECT_V2);
-        intrinsics
-            .validate()
-            .map_err(|m| invalid(format!("camera intrinsics: {m}")))?;
-        if !(cfg.fps > 0.0 && cfg.fps.is_finite())
-            || !(cfg.duration_s > 0.0 && cfg.duration_s.is_finite())
-        {
-            return Err(invalid("fps and duration_s must be positive".into()));
-        }
         let cam = DVec3::from(cfg.camera.position);
         let zc = (DVec3::from(cfg.camera.look_at) - cam)
             .try_normalize()

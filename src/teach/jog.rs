@@ -71,8 +71,15 @@ pub fn twist(p: &JogParams, t_ms: f64, disp: [f64; 3], dangle: f64, axis: [f64; 
     }
 }
 
-/// The URScript line for a twist (`speedl` with a one-frame time so a lost stream stops).
-pub fn speedl(p: &JogParams, t: &Twist, frame_s: f64) -> String {
+/// Frames a `speedl` command lasts: the controller stops on its own when two frames pass
+/// without a new command (a lost stream halts the robot within 67 ms at 30 frames/s).
+pub const SPEEDL_FRAMES: f64 = 2.0;
+
+/// The Kinect's frame time, seconds.
+pub const FRAME_S: f64 = 1.0 / 30.0;
+
+/// The URScript line for a twist: `speedl` lasting [`SPEEDL_FRAMES`] frames.
+pub fn speedl(p: &JogParams, t: &Twist) -> String {
     format!(
         "speedl([{:.4}, {:.4}, {:.4}, {:.4}, {:.4}, {:.4}], a={:.2}, t={:.3})",
         t.v[0],
@@ -82,7 +89,7 @@ pub fn speedl(p: &JogParams, t: &Twist, frame_s: f64) -> String {
         t.w[1],
         t.w[2],
         p.accel,
-        frame_s * 2.0
+        FRAME_S * SPEEDL_FRAMES
     )
 }
 
@@ -103,7 +110,8 @@ mod tests {
         assert!((t.v[1] + 0.25).abs() < 1e-12, "capped at 250 mm/s");
         assert!((t.w[2] - 0.33).abs() < 1e-9);
         assert_eq!(twist(&p, 0.0, [0.0; 3], 0.1, [0.0, 0.0, 1.0]).w, [0.0; 3]);
-        assert!(speedl(&p, &t, 1.0 / 30.0)
-            .starts_with("speedl([0.0000, -0.2500, 0.0000, 0.0000, 0.0000, 0.3300]"));
+        assert!(
+            speedl(&p, &t).starts_with("speedl([0.0000, -0.2500, 0.0000, 0.0000, 0.0000, 0.3300]")
+        );
     }
 }

@@ -2,9 +2,10 @@
 //! path) and "Move robot" (hand displacement → tool velocity), driven frame by frame.
 
 pub mod jog;
+pub mod output;
 pub mod run;
 
-use crate::frame::{Body, Frame};
+use crate::frame::{Body, Frame, TrackingState};
 use crate::hand::gesture::{Debouncer, Gesture};
 use crate::hand::HandDetection;
 use serde::Serialize;
@@ -29,6 +30,21 @@ pub struct Event {
     pub kind: String,
     #[serde(skip_serializing_if = "serde_json::Value::is_null")]
     pub detail: serde_json::Value,
+    /// `"off"` on every event of a run without the safety gate (`--no-skeleton`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub gate: Option<&'static str>,
+}
+
+/// How the safety gate decides whether input counts.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum GateMode {
+    /// From the skeleton: both hands above the navel; a missing, lost or long-inferred joint
+    /// pauses, as does a frame without a body (fail closed).
+    Skeleton,
+    /// No gate: input always counts. Only on explicit request (`--no-skeleton`), and every
+    /// event says so.
+    Off,
 }
 
 /// State-machine settings (defaults documented in the README).
@@ -40,6 +56,11 @@ pub struct TeachParams {
     pub debounce: usize,
     /// The mode the engine starts in.
     pub start_mode: Mode,
+    /// Skeleton gate or none.
+    pub gate: GateMode,
+    /// Frames a joint the gate needs may be only `inferred` before the gate pauses (the Kinect
+    /// infers a briefly occluded joint; a long guess is no measurement).
+    pub inferred_grace: usize,
 }
 
 impl Default for TeachParams {
@@ -48,9 +69,14 @@ impl Default for TeachParams {
             gate_frames: crate::hand::gesture::DEBOUNCE_FRAMES,
             debounce: crate::hand::gesture::DEBOUNCE_FRAMES,
             start_mode: Mode::TeachPoints,
+            gate: GateMode::Skeleton,
+            inferred_grace: INFERRED_GRACE_FRAMES,
         }
     }
 }
+
+/// Default grace for inferred gate joints: 10 frames, a third of a second at 30 frames/s.
+pub const INFERRED_GRACE_FRAMES: usize = 10;
 
 /// What the state machine asks its driver to do.
 #[derive(Clone, Debug, PartialEq)]
@@ -72,14 +98,35 @@ pub enum Action {
     Stop,
 }
 
-/// Height of the lower hand above the navel (SpineMid) along the spine (SpineBase →
-/// SpineShoulder), metres; `None` without those joints.
-pub fn lower_hand_height(b: &Body) -> Option<f64> {
+/// The joints the safety gate reads: the navel (SpineMid), one more spine joint for the spine's
+/// direction (SpineBase or SpineShoulder), and both hands.
+pub const GATE_JOINTS: [&str; 5] = [
+    "SpineMid",
+    "SpineBase",
+    "SpineShoulder",
+    "HandRight",
+    "HandLeft",
+];
+
+/// Heights of both hands above the navel (SpineMid) along the spine, metres (positive: above),
+/// from tracked or inferred joints; `None` without the joints the gate needs.
+pub fn hand_heights(b: &Body) -> Option<[f64; 2]> {
     let j = |n: &str| b.tracked(n).map(|j| nalgebra::Vector3::from(j.p));
-    let (base, shoulder, mid) = (j("SpineBase")?, j("SpineShoulder")?, j("SpineMid")?);
-    let up = (shoulder - base).try_normalize(1e-9)?;
+    let mid = j("SpineMid")?;
+    let up = match (j("SpineBase"), j("SpineShoulder")) {
+        (Some(base), Some(sh)) => sh - base,
+        (None, Some(sh)) => sh - mid,
+        (Some(base), None) => mid - base,
+        (None, None) => return None,
+    }
+    .try_normalize(1e-9)?;
     let h = |n: &str| j(n).map(|p| (p - mid).dot(&up));
-    Some(h("HandRight")?.min(h("HandLeft")?))
+    Some([h("HandRight")?, h("HandLeft")?])
+}
+
+/// Height of the lower hand above the navel, metres; `None` without the joints the gate needs.
+pub fn lower_hand_height(b: &Body) -> Option<f64> {
+    hand_heights(b).map(|[r, l]| r.min(l))
 }
 
 /// The safety gate's test: both hands above the navel.
@@ -91,11 +138,61 @@ pub fn hands_up(b: &Body) -> Option<bool> {
 /// below the navel (hysteresis), and as up again only above it (and after the gate's debounce).
 pub const GATE_HYSTERESIS_M: f64 = 0.03;
 
+/// The skeleton side of the safety gate: which joints it can trust in this frame.
+#[derive(Clone, Debug, Default)]
+pub struct Gate {
+    /// Consecutive frames each of [`GATE_JOINTS`] has been only inferred.
+    inferred_run: [usize; 5],
+}
+
+impl Gate {
+    /// The hands' heights above the navel, or why the gate cannot tell (then it must pause):
+    /// no body, a joint it needs missing or not tracked, or inferred for more than `grace`
+    /// frames.
+    pub fn read(&mut self, body: Option<&Body>, grace: usize) -> Result<[f64; 2], String> {
+        let Some(b) = body else {
+            self.inferred_run = [0; 5];
+            return Err("no body is tracked".into());
+        };
+        let mut lost = Vec::new();
+        for (k, name) in GATE_JOINTS.iter().enumerate() {
+            match b.joints.get(*name).map(|j| j.state) {
+                Some(TrackingState::Tracked) => self.inferred_run[k] = 0,
+                Some(TrackingState::Inferred) => {
+                    self.inferred_run[k] += 1;
+                    if self.inferred_run[k] > grace {
+                        lost.push(format!(
+                            "{name} only inferred for {} frames",
+                            self.inferred_run[k]
+                        ));
+                    }
+                }
+                _ => {
+                    self.inferred_run[k] = 0;
+                    lost.push(format!("{name} not tracked"));
+                }
+            }
+        }
+        // One of SpineBase / SpineShoulder is enough for the spine's direction.
+        let spine_ok = |n: &str| !lost.iter().any(|l| l.starts_with(n));
+        if spine_ok("SpineBase") || spine_ok("SpineShoulder") {
+            lost.retain(|l| !l.starts_with("SpineBase") && !l.starts_with("SpineShoulder"));
+        }
+        if !lost.is_empty() {
+            return Err(format!("joint {}", lost.join(", ")));
+        }
+        hand_heights(b).ok_or_else(|| "the spine joints coincide".to_string())
+    }
+}
+
 /// The engine's state between frames.
 pub struct StateMachine {
     p: TeachParams,
     pub mode: Mode,
     pub paused: bool,
+    /// Why the engine is paused (for the display and the log), while it is.
+    pub pause_reason: Option<String>,
+    gate: Gate,
     up_run: usize,
     menu_open: bool,
     menu_tile: usize,
@@ -113,6 +210,8 @@ impl StateMachine {
             p,
             mode: p.start_mode,
             paused: true,
+            pause_reason: Some("waiting for both hands above the navel".into()),
+            gate: Gate::default(),
             up_run: 0,
             menu_open: false,
             menu_tile: 0,
@@ -125,26 +224,43 @@ impl StateMachine {
         }
     }
 
-    fn event(&mut self, t_ms: f64, kind: &str, detail: serde_json::Value) {
+    pub(crate) fn event(&mut self, t_ms: f64, kind: &str, detail: serde_json::Value) {
         self.events.push(Event {
             t_ms,
             kind: kind.into(),
             detail,
+            gate: (self.p.gate == GateMode::Off).then_some("off"),
         });
     }
 
-    /// One frame: the gate state from the skeleton (`None` without one: input always counts),
-    /// the primary hand's detection and the image width (menu tiles). Returns what to do.
+    /// The settings it runs with.
+    pub fn params(&self) -> &TeachParams {
+        &self.p
+    }
+
+    /// One frame: the gate state from the skeleton (or none with [`GateMode::Off`]), the
+    /// primary hand's detection and the image width (menu tiles). Returns what to do.
     pub fn step(&mut self, frame: &Frame, hand: Option<&HandDetection>, width: u32) -> Vec<Action> {
         let t = frame.t_ms;
         let mut actions = Vec::new();
-        let height = frame.bodies.first().and_then(lower_hand_height);
-        let up = match height {
-            None => true,
-            Some(h) if self.paused => h > 0.0,
-            Some(h) => h > -GATE_HYSTERESIS_M,
+        // Input counts while both hands are above the navel; the gate fails closed: a skeleton
+        // it cannot read pauses exactly like a dropped hand.
+        let verdict: Result<(), String> = match self.p.gate {
+            GateMode::Off => Ok(()),
+            GateMode::Skeleton => self
+                .gate
+                .read(frame.bodies.first(), self.p.inferred_grace)
+                .and_then(|[r, l]| {
+                    let limit = if self.paused { 0.0 } else { -GATE_HYSTERESIS_M };
+                    match (r > limit, l > limit) {
+                        (true, true) => Ok(()),
+                        (false, true) => Err("the right hand is below the navel".into()),
+                        (true, false) => Err("the left hand is below the navel".into()),
+                        (false, false) => Err("both hands are below the navel".into()),
+                    }
+                }),
         };
-        if !up {
+        if let Err(reason) = verdict {
             self.up_run = 0;
             if !self.paused {
                 self.paused = true;
@@ -152,12 +268,9 @@ impl StateMachine {
                     self.jogging = false;
                     actions.push(Action::Stop);
                 }
-                self.event(
-                    t,
-                    "paused",
-                    serde_json::json!({"reason": "a hand is below the navel"}),
-                );
+                self.event(t, "paused", serde_json::json!({ "reason": reason }));
             }
+            self.pause_reason = Some(reason);
             // Nothing counts while paused: the gesture history restarts when the hands come up.
             self.deb = Debouncer::new(self.p.debounce);
             self.last = None;
@@ -169,6 +282,7 @@ impl StateMachine {
                 return actions;
             }
             self.paused = false;
+            self.pause_reason = None;
             self.event(t, "resumed", serde_json::json!({"mode": self.mode}));
         }
         let g = self.deb.push(hand.and_then(|h| h.raw));

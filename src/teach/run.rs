@@ -5,12 +5,10 @@ use super::{Action, StateMachine, TeachParams};
 use crate::edge::{find_edge, EdgeParams, EdgeResult, Method};
 use crate::frame::{Frame, Intrinsics};
 use crate::hand::{detect_bg, HandParams, HandSource};
-use crate::io::session::Truth;
 use crate::params::PreprocessConfig;
-use crate::plane::{
-    grow_with_retry, GrowParams, Grower, NormalFrame, NormalFrameBuilder, PlaneError, Region,
-};
-use crate::robot::pose::{fillet_path, Path};
+use crate::plane::{grow_with_retry, GrowParams, Grower, NormalFrame, PlaneError, Region};
+use crate::preprocess::NormalFrameBuilder;
+use crate::robot::pose::{edge_path, Path};
 use crate::robot::Transform;
 use serde::Serialize;
 use std::sync::Arc;
@@ -26,6 +24,8 @@ pub enum TeachError {
     Gpu(#[from] crate::gpu::GpuError),
     #[error("frame {index} is {got} samples, the camera has {want}")]
     FrameSize { index: u32, got: usize, want: usize },
+    #[error(transparent)]
+    Interrupted(#[from] crate::interrupt::Interrupted),
 }
 
 /// Settings of a teach run.
@@ -37,7 +37,8 @@ pub struct TeachOptions {
     pub edge: EdgeParams,
     pub jog: JogParams,
     pub preprocess: PreprocessConfig,
-    pub calib: Transform,
+    /// Camera → robot base; `None`: the path stays in the camera frame and says so.
+    pub calib: Option<Transform>,
     /// Approach/retreat offset back along the tool axis, metres.
     pub offset: f64,
     /// Process speed, m/s.
@@ -53,7 +54,7 @@ impl Default for TeachOptions {
             edge: EdgeParams::default(),
             jog: JogParams::default(),
             preprocess: PreprocessConfig::default(),
-            calib: Transform::identity(),
+            calib: None,
             offset: 0.05,
             speed: 0.05,
         }
@@ -74,6 +75,8 @@ pub struct SavedPlane {
 /// Everything a teach run produced.
 #[derive(Debug, Serialize)]
 pub struct TeachResult {
+    /// How the safety gate ran.
+    pub gate: super::GateMode,
     pub events: Vec<super::Event>,
     pub planes: Vec<SavedPlane>,
     #[serde(skip)]
@@ -312,14 +315,11 @@ impl Teacher {
             }
             Action::Jog { palm, angle } => {
                 if let Some((p0, a0)) = self.jog_origin {
-                    let disp =
-                        self.o
-                            .calib
-                            .rotate([palm[0] - p0[0], palm[1] - p0[1], palm[2] - p0[2]]);
-                    let axis = self.o.calib.rotate([0.0, 0.0, 1.0]);
+                    let c = self.o.calib.unwrap_or_else(Transform::identity);
+                    let disp = c.rotate([palm[0] - p0[0], palm[1] - p0[1], palm[2] - p0[2]]);
+                    let axis = c.rotate([0.0, 0.0, 1.0]);
                     let tw = jog::twist(&self.o.jog, t, disp, angle - a0, axis);
-                    self.jog_script
-                        .push(jog::speedl(&self.o.jog, &tw, 1.0 / 30.0));
+                    self.jog_script.push(jog::speedl(&self.o.jog, &tw));
                     self.jog.push(tw);
                 }
             }
@@ -330,8 +330,7 @@ impl Teacher {
                     v: [0.0; 3],
                     w: [0.0; 3],
                 };
-                self.jog_script
-                    .push(jog::speedl(&self.o.jog, &tw, 1.0 / 30.0));
+                self.jog_script.push(jog::speedl(&self.o.jog, &tw));
                 self.jog.push(tw);
             }
         }
@@ -348,16 +347,14 @@ impl Teacher {
         ) {
             Ok(e) => {
                 let s = *e.segment(Method::Accurate);
-                let c = &self.o.calib;
-                let (n1, n2) = (e.planes[0].plane.normal, e.planes[1].plane.normal);
-                match fillet_path(
-                    c.rotate(n1),
-                    c.rotate(n2),
-                    c.apply(s.start),
-                    c.apply(s.end),
+                let n = [e.planes[0].plane.normal, e.planes[1].plane.normal];
+                match edge_path(
+                    n,
+                    s.start,
+                    s.end,
+                    self.o.calib.as_ref(),
                     self.o.offset,
                     self.o.speed,
-                    0.25,
                 ) {
                     Ok(p) => self.path = Some(p),
                     Err(err) => {
@@ -380,6 +377,7 @@ impl Teacher {
     /// Ends the run.
     pub fn finish(self) -> TeachResult {
         TeachResult {
+            gate: self.o.teach.gate,
             events: self.sm.events,
             planes: self.planes,
             edge: self.edge,
@@ -402,9 +400,34 @@ impl Teacher {
     }
 }
 
-/// Corner errors (mm) of a result against the truth.
-pub fn truth_error(r: &TeachResult, t: &Truth) -> Option<[f64; 2]> {
-    let e = r.edge.as_ref()?;
-    let s = e.segment(Method::Accurate);
-    Some(crate::eval::corners::corner_errors(s.start, s.end, t))
+/// Feeds every frame of `source` to a new [`Teacher`] (bodies dropped when `no_skeleton`, which
+/// must go with [`super::GateMode::Off`]). Stops at the first frame that cannot be read or at an
+/// interrupt and returns what was taught up to there, with that error.
+pub fn run_source(
+    source: &mut dyn crate::io::FrameSource,
+    o: TeachOptions,
+    no_skeleton: bool,
+    gpu: Option<Arc<crate::gpu::GpuContext>>,
+    progress: &indicatif::ProgressBar,
+) -> Result<(TeachResult, Option<TeachError>), TeachError> {
+    let mut t = Teacher::new(source.intrinsics(), o, gpu)?;
+    let stop = loop {
+        if let Err(e) = crate::interrupt::check() {
+            break Some(e.into());
+        }
+        match source.next_frame() {
+            Ok(Some(mut f)) => {
+                if no_skeleton {
+                    f.bodies.clear();
+                }
+                if let Err(e) = t.push(&f) {
+                    break Some(e);
+                }
+                progress.inc(1);
+            }
+            Ok(None) => break None,
+            Err(e) => break Some(e.into()),
+        }
+    };
+    Ok((t.finish(), stop))
 }

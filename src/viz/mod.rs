@@ -1,5 +1,8 @@
 //! Pictures for people: colourised depth, skeleton and marker drawing into RGB images.
 
+pub mod overlay;
+pub mod plot;
+
 use crate::frame::{Body, Intrinsics, TrackingState, BONES};
 
 /// An RGB8 image.

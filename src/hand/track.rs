@@ -1,0 +1,119 @@
+//! Hands over a sequence: detection per frame with a debouncer per hand, the way `pointpath
+//! hand` reports them. Frames go in one at a time, so nothing grows with the recording.
+
+use super::gesture::{Debouncer, Gesture};
+use super::{detect_bg, HandDetection, HandParams, HandSource};
+use crate::frame::{Frame, Intrinsics};
+use serde::Serialize;
+
+/// One hand of one frame: which it is, what was detected, the debounced gesture.
+#[derive(Clone, Debug, Serialize)]
+pub struct TrackedHand {
+    /// `right`, `left` (from the skeleton), or `blob`, `blob2` (without one, left to right).
+    pub side: &'static str,
+    pub detection: HandDetection,
+    pub debounced: Option<Gesture>,
+}
+
+/// The hands of one frame.
+#[derive(Clone, Debug, Serialize)]
+pub struct FrameHands {
+    pub index: u32,
+    pub t_ms: f64,
+    pub hands: Vec<TrackedHand>,
+}
+
+/// Detects and debounces the hands of successive frames.
+pub struct HandTracker {
+    k: Intrinsics,
+    p: HandParams,
+    bg: Option<Vec<u16>>,
+    deb: [(&'static str, Debouncer); 4],
+}
+
+impl HandTracker {
+    /// `bg`: the background depth (mm) the hands stand in front of, when known.
+    pub fn new(k: Intrinsics, p: HandParams, bg: Option<Vec<u16>>) -> Self {
+        let d = || Debouncer::new(p.debounce);
+        HandTracker {
+            k,
+            p,
+            bg,
+            deb: [("right", d()), ("left", d()), ("blob", d()), ("blob2", d())],
+        }
+    }
+
+    /// The settings.
+    pub fn params(&self) -> &HandParams {
+        &self.p
+    }
+
+    /// Detects the hands of `f` and advances each hand's debouncer.
+    pub fn push(&mut self, f: &Frame) -> FrameHands {
+        let dets = detect_bg(f, &self.k, &self.p, self.bg.as_deref());
+        let mut blobs = 0;
+        let hands = dets
+            .into_iter()
+            .map(|d| {
+                // Skeleton-free blobs come left to right: the first is the operator's right hand.
+                let side = match d.source {
+                    HandSource::Right => "right",
+                    HandSource::Left => "left",
+                    HandSource::Blob => {
+                        blobs += 1;
+                        if blobs == 1 {
+                            "blob"
+                        } else {
+                            "blob2"
+                        }
+                    }
+                };
+                let deb = self
+                    .deb
+                    .iter_mut()
+                    .find(|(s, _)| *s == side)
+                    .map(|(_, d)| d)
+                    .expect("every side has a debouncer");
+                let debounced = deb.push(d.raw);
+                TrackedHand {
+                    side,
+                    detection: d,
+                    debounced,
+                }
+            })
+            .collect();
+        FrameHands {
+            index: f.index,
+            t_ms: f.t_ms,
+            hands,
+        }
+    }
+}
+
+impl FrameHands {
+    /// One line per hand (or "no hand") for the terminal.
+    pub fn summary(&self) -> String {
+        if self.hands.is_empty() {
+            return format!("frame {:>5}: no hand\n", self.index);
+        }
+        let mut s = String::new();
+        for h in &self.hands {
+            let d = &h.detection;
+            s += &format!(
+                "frame {:>5} {:>5}: palm ({:.0}, {:.0}) r {:.1} px, {} tips, raw {:?}, debounced {:?}{}\n",
+                self.index,
+                h.side,
+                d.palm.cx,
+                d.palm.cy,
+                d.palm.r,
+                d.tips.len(),
+                d.raw,
+                h.debounced,
+                d.pointing
+                    .map(|t| format!(", tip ({:.0}, {:.0}) at {:.3} m", t.px[0], t.px[1], t.p[2]))
+                    .unwrap_or_default()
+            );
+        }
+        s
+    }
+}

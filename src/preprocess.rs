@@ -1,0 +1,98 @@
+//! The preprocessing chain above its two implementations: builds normal frames on the GPU
+//! ([`crate::gpu::FramePipeline`]) or the CPU ([`crate::cpu::preprocess::CpuPreprocessor`]),
+//! which compute the same function.
+
+use crate::cpu::preprocess::PreprocessError;
+use crate::frame::Intrinsics;
+use crate::normal_frame::NormalFrame;
+use crate::params::PreprocessConfig;
+use std::sync::Arc;
+
+/// Makes normal frames from depth frames, with its preprocessor (and, on the GPU, its
+/// pipelines and buffers) created once and reused for every normal frame.
+pub enum NormalFrameBuilder {
+    Cpu(crate::cpu::preprocess::CpuPreprocessor),
+    Gpu(crate::gpu::FramePipeline),
+}
+
+impl NormalFrameBuilder {
+    /// On the GPU when `gpu` is given, else on the CPU.
+    pub fn new(
+        k: Intrinsics,
+        cfg: PreprocessConfig,
+        gpu: Option<&Arc<crate::gpu::GpuContext>>,
+    ) -> Result<Self, PreprocessError> {
+        Ok(match gpu {
+            Some(ctx) => {
+                NormalFrameBuilder::Gpu(crate::gpu::FramePipeline::new(ctx.clone(), k, cfg)?)
+            }
+            None => NormalFrameBuilder::Cpu(crate::cpu::preprocess::CpuPreprocessor::new(k, cfg)?),
+        })
+    }
+
+    /// The normal frame of `frames` (the first N of them are averaged).
+    pub fn build(&mut self, frames: &[&[u16]]) -> Result<NormalFrame, PreprocessError> {
+        use crate::cpu::preprocess::Want;
+        if frames.is_empty() {
+            return Err(PreprocessError::Empty);
+        }
+        let (k, n) = match self {
+            NormalFrameBuilder::Cpu(p) => (p.intrinsics(), p.config().frames as usize),
+            NormalFrameBuilder::Gpu(p) => (p.intrinsics(), p.config().frames as usize),
+        };
+        let take = frames.len().min(n);
+        let o = match self {
+            NormalFrameBuilder::Cpu(p) => {
+                p.reset();
+                for f in &frames[..take] {
+                    p.push(f)?;
+                }
+                p.run(Want::NORMAL_FRAME)?
+            }
+            NormalFrameBuilder::Gpu(p) => {
+                p.reset();
+                for f in &frames[..take] {
+                    p.push(f)?;
+                }
+                p.run(Want::NORMAL_FRAME)?
+            }
+        };
+        Ok(NormalFrame {
+            k,
+            depth_mm: o.filtered.unwrap_or_default().to_vec(),
+            vertices: o.vertices.unwrap_or_default().to_vec(),
+            normals: o.normals.unwrap_or_default().to_vec(),
+        })
+    }
+}
+
+/// Builds one normal frame from depth frames (the first `cfg.frames` are averaged) on the GPU
+/// when `gpu` is given, else on the CPU. Callers that make many keep a [`NormalFrameBuilder`].
+pub fn normal_frame(
+    k: Intrinsics,
+    frames: &[&[u16]],
+    cfg: PreprocessConfig,
+    gpu: Option<&Arc<crate::gpu::GpuContext>>,
+) -> Result<NormalFrame, PreprocessError> {
+    NormalFrameBuilder::new(k, cfg, gpu)?.build(frames)
+}
+
+/// Writes a normal frame as pictures into `dir`: `filtered.png` (16-bit mm),
+/// `filtered_preview.png` (colourised) and `normals.png` ((n + 1) / 2 as RGB).
+pub fn write_pictures(nf: &NormalFrame, dir: &std::path::Path) -> Result<(), crate::io::IoError> {
+    let k = nf.k;
+    let mm: Vec<u16> = nf
+        .depth_mm
+        .iter()
+        .map(|v| v.round().clamp(0.0, 65535.0) as u16)
+        .collect();
+    crate::io::png::write_depth(&dir.join("filtered.png"), k.width, k.height, &mm)?;
+    let c = crate::viz::Canvas::from_depth(k.width, k.height, &mm);
+    crate::io::png::write_rgb(&dir.join("filtered_preview.png"), k.width, k.height, &c.rgb)?;
+    crate::io::png::write_rgb(
+        &dir.join("normals.png"),
+        k.width,
+        k.height,
+        &crate::viz::overlay::normal_picture(&nf.normals),
+    )
+}

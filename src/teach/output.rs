@@ -1,0 +1,135 @@
+//! What a finished teach-in writes and sends. The robot programs, the overlay picture and the
+//! JSON document are written all together or not at all, after the path has passed the safety
+//! check; sending the URScript to a controller comes after, and its outcome is reported apart.
+
+use super::run::TeachResult;
+use crate::edge::json::EdgeJson;
+use crate::edge::Method;
+use crate::io::{IoError, Outputs};
+use crate::robot::send::{send_ur, Delivery, SendError};
+use crate::robot::writers::{self, Format};
+use crate::robot::{check_path, PathFrame, SafetyError, Workspace};
+use std::path::{Path, PathBuf};
+use std::time::Duration;
+
+/// Why the outputs were not written.
+#[derive(Debug, thiserror::Error)]
+pub enum OutputError {
+    #[error(transparent)]
+    Io(#[from] IoError),
+    #[error("the taught path fails the safety check, nothing was written: {0}")]
+    Safety(#[from] SafetyError),
+}
+
+/// The files written into the output folder when a path exists.
+pub const PATH_FILES: [&str; 5] = [
+    "path.script",
+    "path.src",
+    "path.mod",
+    "path.json",
+    "teach_overlay.png",
+];
+
+/// The JSON document of a teach-in (DESIGN.md's keys): events, planes, the edge, the path with
+/// its frame, the jog commands. `name` is the input's name.
+pub fn document(r: &TeachResult, name: &str) -> serde_json::Value {
+    let mut doc = serde_json::json!({
+        "scene": name,
+        "events": r.events,
+        "planes": r.planes,
+        "frames": r.frames,
+        "gate": r.gate,
+    });
+    if let (Some(e), Some(path)) = (&r.edge, &r.path) {
+        let seg = e.segment(Method::Accurate);
+        doc["edge"] =
+            serde_json::to_value(EdgeJson::from_result(e, Method::Accurate)).unwrap_or_default();
+        doc["path"] = serde_json::json!({
+            "frame": path.frame,
+            "calibrated": path.frame == PathFrame::RobotBase,
+            "camera": {"start": seg.start, "end": seg.end},
+            "robot": {"start": path.start, "end": path.end, "approach": path.approach, "retreat": path.retreat},
+        });
+    }
+    if !r.jog.is_empty() {
+        doc["jog"] = serde_json::to_value(&r.jog).unwrap_or_default();
+    }
+    doc
+}
+
+/// Writes the programs (URScript, KRL, RAPID, JSON) and `teach_overlay.png` into `out` when a
+/// path exists, and `doc` to `json` when given, all together or nothing. The path must pass
+/// [`check_path`] against `ws` first. Returns the files written.
+pub fn write(
+    r: &TeachResult,
+    doc: &serde_json::Value,
+    out: &Path,
+    json: Option<&Path>,
+    ws: &Workspace,
+) -> Result<Vec<PathBuf>, OutputError> {
+    let mut o = Outputs::new();
+    let mut written = Vec::new();
+    if let (Some(e), Some(path)) = (&r.edge, &r.path) {
+        check_path(path, ws)?;
+        let dir = o.stage_dir(out)?;
+        let seg = e.segment(Method::Accurate);
+        for f in [Format::Urscript, Format::Krl, Format::Rapid, Format::Json] {
+            let prog = writers::write(
+                f,
+                path,
+                serde_json::json!({"camera": {"start": seg.start, "end": seg.end}, "angle_deg": e.angle_deg}),
+            );
+            let name = format!("path.{}", f.extension());
+            crate::io::write_atomic(&dir.join(&name), prog.as_bytes())?;
+            written.push(out.join(name));
+        }
+        if let (Some(nf), [a, b, ..]) = (&r.normal_frame, r.planes.as_slice()) {
+            let c = crate::viz::overlay::edge_overlay(
+                nf,
+                &[a.region.clone(), b.region.clone()],
+                Some(e),
+                Method::Accurate,
+                [(a.seed[0], a.seed[1]), (b.seed[0], b.seed[1])],
+            );
+            crate::io::png::write_rgb(&dir.join("teach_overlay.png"), c.width, c.height, &c.rgb)?;
+            written.push(out.join("teach_overlay.png"));
+        }
+    }
+    if let Some(p) = json {
+        let text =
+            serde_json::to_string_pretty(doc).map_err(|e| IoError::format(p, e.to_string()))?;
+        o.file(p, text.as_bytes())?;
+        written.push(p.to_path_buf());
+    }
+    o.commit()?;
+    Ok(written)
+}
+
+/// Sends the path's URScript program to a UR controller (HOST[:PORT]). Only a calibrated path
+/// (robot base frame) that passes the safety check is sent.
+pub fn send(
+    r: &TeachResult,
+    host: &str,
+    ws: &Workspace,
+    timeout: Duration,
+) -> Result<Delivery, SendRefused> {
+    let path = r.path.as_ref().ok_or(SendRefused::NoPath)?;
+    if path.frame != PathFrame::RobotBase {
+        return Err(SendRefused::NotCalibrated);
+    }
+    check_path(path, ws)?;
+    Ok(send_ur(host, &writers::urscript(path), timeout)?)
+}
+
+/// Why nothing (or not all) reached the robot.
+#[derive(Debug, thiserror::Error)]
+pub enum SendRefused {
+    #[error("no path was taught, nothing to send")]
+    NoPath,
+    #[error("the path is in the camera frame (no --calib): it is not sent to a robot")]
+    NotCalibrated,
+    #[error("the path fails the safety check, not sent: {0}")]
+    Safety(#[from] SafetyError),
+    #[error("sending failed: {0}")]
+    Send(#[from] SendError),
+}
