@@ -187,6 +187,9 @@ pub fn edge(
     json: Option<&Path>,
     overlay: Option<&Path>,
 ) -> Result<String, CliError> {
+    for p in json.iter().chain(overlay.iter()) {
+        io::output::check_file(p)?;
+    }
     let input = Input::open(path, opts)?;
     let (nf, _) = normal_frame_of(&input, 0, backend)?;
     let ctx = crate::gpu::select(backend)?;
@@ -257,6 +260,12 @@ pub fn hand(
 ) -> Result<String, CliError> {
     use crate::hand::track::HandTracker;
     use std::io::Write as _;
+    if let Some(p) = json {
+        io::output::check_file(p)?;
+    }
+    if let Some(d) = overlay {
+        io::output::check_dir(d)?;
+    }
     let input = Input::open(path, opts)?;
     let k = input.require_intrinsics()?;
     let bg = if background {
@@ -568,11 +577,9 @@ pub fn teach(o: &TeachCli) -> Result<Report, CliError> {
             "--send-ur needs --calib: without a calibration the path is in the camera frame, not the robot's".into(),
         ));
     }
-    if o.out.exists() && !o.out.is_dir() {
-        return Err(in_file(
-            &o.out,
-            "--out must be a folder, and this is a file",
-        ));
+    io::output::check_dir(&o.out)?;
+    if let Some(j) = &o.json {
+        io::output::check_file(j)?;
     }
     let TeachRun {
         result: r,
@@ -661,7 +668,9 @@ pub fn teach(o: &TeachCli) -> Result<Report, CliError> {
         }
         _ => {
             let mut why = format!("no path was taught: {} plane(s) saved", r.planes.len());
-            if !r.events.iter().any(|e| e.kind == "resumed") {
+            if r.gate == crate::teach::GateMode::Skeleton
+                && !r.events.iter().any(|e| e.kind == "resumed")
+            {
                 why += "; the safety gate never opened (both hands must be above the navel, with the skeleton's spine and hand joints tracked)";
             }
             let _ = writeln!(s, "\n{why}");

@@ -25,7 +25,7 @@ struct Cli {
 #[derive(clap::Args, Clone, Debug)]
 struct InputArgs {
     /// Intrinsics for PNG inputs: fx,fy,cx,cy (pixels).
-    #[arg(long, value_parser = parse_intrinsics, allow_negative_numbers = true)]
+    #[arg(long, value_parser = parse_intrinsics, allow_hyphen_values = true)]
     intrinsics: Option<[f64; 4]>,
     /// Millimetres per PNG depth unit: 1 (Kinect, PCL), 0.2 (TUM), 0.125 (RealSense SR305).
     #[arg(long)]
@@ -56,7 +56,7 @@ enum Cmd {
         #[arg(long)]
         send_ur: Option<String>,
         /// The box the path must stay in: H (±H m) or XMIN,YMIN,ZMIN,XMAX,YMAX,ZMAX (m).
-        #[arg(long, default_value = "2", value_parser = parse_workspace, allow_negative_numbers = true)]
+        #[arg(long, default_value = "2", value_parser = parse_workspace, allow_hyphen_values = true)]
         workspace: Workspace,
         /// Noise seed for a scene input.
         #[arg(long)]
@@ -109,7 +109,7 @@ enum Cmd {
     Edge {
         input: PathBuf,
         /// Seed pixel U,V on each face (give it twice).
-        #[arg(long = "seed", value_parser = parse_seed, num_args = 1, allow_negative_numbers = true)]
+        #[arg(long = "seed", value_parser = parse_seed, num_args = 1, allow_hyphen_values = true)]
         seeds: Vec<(i64, i64)>,
         #[command(flatten)]
         args: InputArgs,
@@ -178,7 +178,7 @@ enum Cmd {
         #[arg(long)]
         send_ur: Option<String>,
         /// The box the path must stay in: H (±H m) or XMIN,YMIN,ZMIN,XMAX,YMAX,ZMAX (m).
-        #[arg(long, default_value = "2", value_parser = parse_workspace, allow_negative_numbers = true)]
+        #[arg(long, default_value = "2", value_parser = parse_workspace, allow_hyphen_values = true)]
         workspace: Workspace,
     },
     /// Evaluations against rendered truth.

@@ -84,8 +84,8 @@ fn edge_on_rendered_scenes_is_within_5_mm_of_truth_at_both_ends() {
 
 #[test]
 fn real_kinect_v1_box_on_carpet() {
-    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../shared/data/real/pcl_box_on_carpet");
+    let dir =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/real/pcl_box_on_carpet");
     let input = Input::open(
         &dir,
         InputOptions {
@@ -117,25 +117,24 @@ fn real_kinect_v1_box_on_carpet() {
             "{grower:?}: {}°",
             e.angle_deg
         );
-        // The edge line lies on both fitted planes along its length (RMS ≤ 5 mm; the paper's
-        // regression line through the boundary points within 10 mm, as those points sit a few
-        // pixels off the crease where the Kinect v1's depth steps roughen the normals).
-        for (seg, limit) in [(&e.accurate, 0.005), (&e.paper, 0.010)] {
-            let mut sq = 0.0;
-            let n = 50;
-            for i in 0..=n {
-                let t = i as f64 / n as f64;
-                let p: [f64; 3] =
-                    std::array::from_fn(|c| seg.start[c] + t * (seg.end[c] - seg.start[c]));
-                for fp in &e.planes {
-                    sq += fp.plane.dist(p).powi(2);
-                }
+        // The paper's regression line through the boundary points lies on both fitted planes
+        // within 10 mm RMS (those points sit a few pixels off the crease where the Kinect v1's
+        // depth steps roughen the normals). The accurate line is the planes' intersection, so
+        // the same check could not fail for it; its ends are checked against the data instead.
+        let seg = &e.paper;
+        let mut sq = 0.0;
+        let n = 50;
+        for i in 0..=n {
+            let t = i as f64 / n as f64;
+            let p: [f64; 3] =
+                std::array::from_fn(|c| seg.start[c] + t * (seg.end[c] - seg.start[c]));
+            for fp in &e.planes {
+                sq += fp.plane.dist(p).powi(2);
             }
-            let rms = (sq / (2.0 * (n + 1) as f64)).sqrt();
-            assert!(
-                rms < limit,
-                "{grower:?}: edge line {rms} m RMS from the planes"
-            );
+        }
+        let rms = (sq / (2.0 * (n + 1) as f64)).sqrt();
+        assert!(rms < 0.010, "paper line {rms} m RMS from the planes");
+        for seg in [&e.accurate, &e.paper] {
             let len: f64 = (0..3)
                 .map(|c| (seg.end[c] - seg.start[c]).powi(2))
                 .sum::<f64>()
@@ -145,6 +144,37 @@ fn real_kinect_v1_box_on_carpet() {
                 "edge {len} m long; the box is about 0.2 m wide"
             );
         }
+        // The accurate ends stay on the observed edge: each within 15 mm of an edge point (the
+        // walk does not run past the data), and the segment spans at least 90 % of the points'
+        // extent along the line (it does not stop short).
+        let near = |q: [f64; 3]| {
+            e.edge_points
+                .iter()
+                .map(|p| (0..3).map(|c| (p[c] - q[c]).powi(2)).sum::<f64>().sqrt())
+                .fold(f64::INFINITY, f64::min)
+        };
+        for q in [e.accurate.start, e.accurate.end] {
+            assert!(
+                near(q) < 0.015,
+                "an accurate end is {} m from every edge point",
+                near(q)
+            );
+        }
+        let l = &e.accurate.line;
+        let along = |q: &[f64; 3]| {
+            (0..3)
+                .map(|c| (q[c] - l.point[c]) * l.direction[c])
+                .sum::<f64>()
+        };
+        let mut ts: Vec<f64> = e.edge_points.iter().map(along).collect();
+        ts.sort_by(|a, b| a.total_cmp(b));
+        let (lo, hi) = (ts[ts.len() / 100], ts[ts.len() - 1 - ts.len() / 100]);
+        let (a, b) = (along(&e.accurate.start), along(&e.accurate.end));
+        let covered = (a.max(b).min(hi) - a.min(b).max(lo)).max(0.0) / (hi - lo);
+        assert!(
+            covered > 0.9,
+            "the segment covers {covered:.2} of the edge points' extent"
+        );
         // The observed edge points lie near the line (RMS ≤ 10 mm).
         let l = &e.accurate.line;
         let mut sq = 0.0;

@@ -146,8 +146,8 @@ fn gestures_on_rendered_frames_near_and_far() {
 
 #[test]
 fn skeleton_free_mode_finds_the_open_palm_in_real_sr305_frames() {
-    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../shared/data/real/sr305_open_palm");
+    let dir =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/real/sr305_open_palm");
     let input = Input::open(
         &dir,
         InputOptions {

@@ -2,7 +2,8 @@
 //! On the same candidate mask the connected-component labels must match exactly (both end with
 //! each component's smallest pixel index as its label). Over the whole iterated grow on rendered
 //! scenes, float rounding of the plane refit (GPU division and sqrt are a few ULP off) can flip a
-//! pixel sitting on a threshold, so there they must agree on at least 99.9 % of pixels.
+//! pixel sitting on a threshold, so there the two regions must overlap with an intersection over
+//! union of at least 99.9 % (one pixel in a thousand of the region, not of the image).
 
 mod common;
 use pointpath::cpu::grow as cpu_grow;
@@ -93,14 +94,22 @@ fn full_grow_agrees_on_rendered_scenes() {
         for (u, v) in seeds {
             let cpu = grow_parallel(&nf, u, v, &p, None).unwrap();
             let gpu = grow_parallel(&nf, u, v, &p, Some(&mut g)).unwrap();
-            let same = cpu
+            // Agreement over the regions' own pixels (intersection over union): over the whole
+            // image the background would make any two regions look alike.
+            let both = cpu
                 .mask
                 .iter()
                 .zip(&gpu.mask)
-                .filter(|(a, b)| a == b)
+                .filter(|(a, b)| **a && **b)
                 .count();
-            let share = same as f64 / cpu.mask.len() as f64;
-            assert!(share >= 0.999, "{name} seed ({u},{v}): {share}");
+            let either = cpu
+                .mask
+                .iter()
+                .zip(&gpu.mask)
+                .filter(|(a, b)| **a || **b)
+                .count();
+            let iou = both as f64 / either.max(1) as f64;
+            assert!(iou >= 0.999, "{name} seed ({u},{v}): IoU {iou}");
             assert!((cpu.pixels as f64 - gpu.pixels as f64).abs() <= 0.01 * cpu.pixels as f64);
             for c in 0..3 {
                 assert!((cpu.plane.normal[c] - gpu.plane.normal[c]).abs() < 1e-4);

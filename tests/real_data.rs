@@ -1,11 +1,11 @@
-//! Real captures from ../shared/data/real: every file is summarised by `pointpath info`.
+//! Real captures from tests/data/real (copied from the shared data, with provenance): every file is summarised by `pointpath info`.
 
 use pointpath::cli::info;
 use pointpath::io::{Input, InputOptions};
 use std::path::PathBuf;
 
 fn real() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/data/real")
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/data/real")
 }
 
 #[test]

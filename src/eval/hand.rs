@@ -27,7 +27,13 @@ pub struct HandEval {
     pub false_tip_rate: f64,
     /// Mean detection time per hand, ms.
     pub ms_per_hand: f64,
+    /// Raised-hand frames showing `point` with the fingertip in view.
     pub pointing_frames: usize,
+    /// Of those, the frames where a pointing fingertip was found (the error statistics are
+    /// over these only; the misses are counted here).
+    pub tips_found: usize,
+    /// tips_found / pointing_frames.
+    pub tip_detection_rate: f64,
 }
 
 fn idx(g: Option<Gesture>) -> usize {
@@ -104,6 +110,7 @@ pub fn run(
             if tg == Some(Gesture::Point) && th.tip_visible {
                 e.pointing_frames += 1;
                 if let Some(t) = d.and_then(|d| d.pointing) {
+                    e.tips_found += 1;
                     tip_mm.push(dist3(t.p, th.tip) * 1000.0);
                     if let Some(px) = k.project(t.p) {
                         tip_px.push(
@@ -137,6 +144,7 @@ pub fn run(
     e.handtip_px = [pct(&mut ht_px, 0.5), pct(&mut ht_px, 0.95)];
     e.false_tip_rate = extra as f64 / detected_tips.max(1) as f64;
     e.ms_per_hand = t_total / hands.max(1) as f64;
+    e.tip_detection_rate = e.tips_found as f64 / e.pointing_frames.max(1) as f64;
     e
 }
 
@@ -171,16 +179,19 @@ pub fn report(e: &HandEval) -> String {
     s += &format!(
         "\ngesture accuracy, debounced: {:.1} % (raw per frame {:.1} %; the debounced figure leaves\n\
          out the debounce latency after each change of gesture, which the matrix counts)\n\
-         pointing fingertip 3D error: median {:.1} mm, p95 {:.1} mm ({:.1} / {:.1} px) over {} frames\n\
+         pointing fingertip found in {} of {} pointing frames ({:.1} %); over those:\n\
+         pointing fingertip 3D error: median {:.1} mm, p95 {:.1} mm ({:.1} / {:.1} px)\n\
          skeleton HandTip joint:      median {:.1} mm, p95 {:.1} mm ({:.1} / {:.1} px)\n\
          false-tip rate: {:.1} %   detection time: {:.3} ms per hand\n",
         100.0 * e.accuracy,
         100.0 * e.raw_accuracy,
+        e.tips_found,
+        e.pointing_frames,
+        100.0 * e.tip_detection_rate,
         e.tip_mm[0],
         e.tip_mm[1],
         e.tip_px[0],
         e.tip_px[1],
-        e.pointing_frames,
         e.handtip_mm[0],
         e.handtip_mm[1],
         e.handtip_px[0],

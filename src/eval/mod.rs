@@ -2,4 +2,5 @@
 
 pub mod bench;
 pub mod corners;
+pub mod edges;
 pub mod hand;

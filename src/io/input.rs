@@ -50,6 +50,26 @@ impl Input {
     /// error of the readers.
     pub fn open(path: &Path, opts: InputOptions) -> Result<Input, IoError> {
         let unit_mm = opts.depth_unit_mm.unwrap_or(1.0);
+        if !(unit_mm.is_finite() && unit_mm > 0.0 && unit_mm <= 1000.0) {
+            return Err(IoError::format(
+                path,
+                format!(
+                    "--depth-unit {unit_mm}: millimetres per unit must be above 0 and at most 1000"
+                ),
+            ));
+        }
+        if let Some([fx, fy, cx, cy]) = opts.intrinsics {
+            Intrinsics {
+                width: 1,
+                height: 1,
+                fx,
+                fy,
+                cx,
+                cy,
+            }
+            .validate()
+            .map_err(|m| IoError::format(path, format!("--intrinsics: {m}")))?;
+        }
         let md = std::fs::metadata(path).map_err(|e| IoError::os(path, e))?;
         if md.is_dir() {
             if path.join("session.json").exists() {

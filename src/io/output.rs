@@ -27,6 +27,33 @@ fn hidden(path: &Path, tag: &str) -> PathBuf {
     parent_of(path).join(format!(".{name}.{tag}-{}", std::process::id()))
 }
 
+/// Checks up front that `dest` can become an output file (its folder exists, it is no folder),
+/// so a long job does not run only to fail at the end.
+pub fn check_file(dest: &Path) -> Result<(), IoError> {
+    let parent = parent_of(dest);
+    if !parent.is_dir() {
+        return Err(IoError::format(
+            dest,
+            format!(
+                "cannot write here: the folder {} does not exist",
+                parent.display()
+            ),
+        ));
+    }
+    if dest.is_dir() {
+        return Err(IoError::format(dest, "is a folder, not a file"));
+    }
+    Ok(())
+}
+
+/// Checks up front that `dest` can become an output folder (it is no file).
+pub fn check_dir(dest: &Path) -> Result<(), IoError> {
+    if dest.exists() && !dest.is_dir() {
+        return Err(IoError::format(dest, "is a file, not a folder"));
+    }
+    Ok(())
+}
+
 impl Outputs {
     pub fn new() -> Outputs {
         Outputs::default()
@@ -62,9 +89,7 @@ impl Outputs {
     /// Reserves `dest` as an output folder (created at commit if missing; files already in it
     /// that are not rewritten stay) and returns the staging folder to write its files into.
     pub fn stage_dir(&mut self, dest: &Path) -> Result<PathBuf, IoError> {
-        if dest.exists() && !dest.is_dir() {
-            return Err(IoError::format(dest, "is a file, not a folder"));
-        }
+        check_dir(dest)?;
         let parent = parent_of(dest);
         if !parent.is_dir() {
             std::fs::create_dir_all(parent).map_err(|e| IoError::os(parent, e))?;

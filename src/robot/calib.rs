@@ -62,24 +62,33 @@ impl Transform {
     /// `{"translation": [x, y, z], "quaternion": [x, y, z, w]}` in JSON, or the same keys in TOML.
     pub fn load(path: &Path) -> Result<Transform, CalibError> {
         let name = path.display().to_string();
-        let text = std::fs::read_to_string(path)
+        let text = crate::limits::read_text(path)
             .map_err(|e| CalibError::File(name.clone(), e.to_string()))?;
         let is_toml = path.extension().is_some_and(|e| e == "toml");
+        Transform::parse(&name, &text, is_toml)
+    }
+
+    /// Parses calibration text (JSON, or TOML when `is_toml`); `name` names it in errors.
+    pub fn parse(name: &str, text: &str, is_toml: bool) -> Result<Transform, CalibError> {
+        let name = name.to_string();
         let doc: CalibFile = if is_toml {
-            toml::from_str(&text).map_err(|e| {
+            toml::from_str(text).map_err(|e| {
                 CalibError::File(name.clone(), format!("not a calibration TOML: {e}"))
             })?
         } else {
-            serde_json::from_str(&text).map_err(|e| {
+            serde_json::from_str(text).map_err(|e| {
                 CalibError::File(name.clone(), format!("not a calibration JSON: {e}"))
             })?
         };
         let tr = match doc {
             CalibFile::Matrix { matrix } => {
-                if matrix.len() != 16 || matrix.iter().any(|v| !v.is_finite()) {
+                if matrix.len() != 16 || matrix.iter().any(|v| !v.is_finite() || v.abs() > 1000.0) {
                     return Err(CalibError::File(
                         name,
-                        format!("matrix needs 16 finite numbers, got {}", matrix.len()),
+                        format!(
+                            "matrix needs 16 finite numbers (metres, within ±1000), got {}",
+                            matrix.len()
+                        ),
                     ));
                 }
                 let m = Matrix4::from_row_slice(&matrix);
@@ -108,7 +117,12 @@ impl Transform {
                 quaternion: [x, y, z, w],
             } => {
                 let q = Quaternion::new(w, x, y, z);
-                if !(q.norm() > 1e-9) || translation.iter().any(|v| !v.is_finite()) {
+                if !(q.norm() > 1e-9)
+                    || !q.norm().is_finite()
+                    || translation
+                        .iter()
+                        .any(|v| !v.is_finite() || v.abs() > 1000.0)
+                {
                     return Err(CalibError::File(
                         name,
                         "quaternion is zero or values are not finite".into(),
@@ -190,38 +204,58 @@ pub fn solve(cam: &[[f64; 3]], base: &[[f64; 3]]) -> Result<(Transform, f64), Ca
     Ok((tr, rms))
 }
 
-/// Reads point pairs from CSV: `cam_x,cam_y,cam_z,base_x,base_y,base_z` per line (metres); a
-/// header line and `#` comments are skipped.
+/// Reads point pairs from CSV: `cam_x,cam_y,cam_z,base_x,base_y,base_z` per line (metres);
+/// blank lines and `#` comments are skipped anywhere, and one header line before the first pair.
 pub fn read_pairs(path: &Path) -> Result<(Vec<[f64; 3]>, Vec<[f64; 3]>), CalibError> {
     let name = path.display().to_string();
-    let text =
-        std::fs::read_to_string(path).map_err(|e| CalibError::File(name.clone(), e.to_string()))?;
+    let text = crate::limits::read_text(path)
+        .map_err(|e| CalibError::File(name.clone(), e.to_string()))?;
+    parse_pairs(&name, &text)
+}
+
+/// Parses the point-pair CSV text of [`read_pairs`]; `name` names it in errors.
+pub fn parse_pairs(name: &str, text: &str) -> Result<(Vec<[f64; 3]>, Vec<[f64; 3]>), CalibError> {
     let (mut a, mut b) = (Vec::new(), Vec::new());
+    let mut header_seen = false;
     for (ln, line) in text.lines().enumerate() {
         let line = line.trim();
         if line.is_empty() || line.starts_with('#') {
             continue;
         }
-        let v: Result<Vec<f64>, _> = line.split(',').map(|s| s.trim().parse::<f64>()).collect();
-        match v {
-            Ok(v) if v.len() == 6 && v.iter().all(|x| x.is_finite()) => {
-                a.push([v[0], v[1], v[2]]);
-                b.push([v[3], v[4], v[5]]);
-            }
-            Ok(v) => {
-                return Err(CalibError::File(
-                    name,
-                    format!("line {}: expected 6 numbers, got {}", ln + 1, v.len()),
-                ))
-            }
-            Err(_) if a.is_empty() && ln == 0 => continue, // header
-            Err(_) => {
-                return Err(CalibError::File(
-                    name,
-                    format!("line {}: not six numbers", ln + 1),
-                ))
+        let fields: Vec<&str> = line.split(',').map(str::trim).collect();
+        let parsed: Vec<Option<f64>> = fields.iter().map(|s| s.parse::<f64>().ok()).collect();
+        if parsed.iter().all(|v| v.is_none()) && a.is_empty() && !header_seen {
+            header_seen = true; // the column names
+            continue;
+        }
+        let err =
+            |msg: String| CalibError::File(name.to_string(), format!("line {}: {msg}", ln + 1));
+        if fields.len() != 6 {
+            return Err(err(format!(
+                "expected 6 comma-separated numbers, got {} fields",
+                fields.len()
+            )));
+        }
+        let mut v = [0.0; 6];
+        for (k, (f, p)) in fields.iter().zip(&parsed).enumerate() {
+            match p {
+                Some(x) if x.is_finite() => v[k] = *x,
+                Some(_) => {
+                    return Err(err(format!(
+                        "value {} ('{f}') is not a finite number",
+                        k + 1
+                    )))
+                }
+                None => return Err(err(format!("value {} ('{f}') is not a number", k + 1))),
             }
         }
+        if v.iter().any(|x| x.abs() > 1000.0) {
+            return Err(err(
+                "a coordinate beyond 1000 m: the pairs are in metres".into()
+            ));
+        }
+        a.push([v[0], v[1], v[2]]);
+        b.push([v[3], v[4], v[5]]);
     }
     Ok((a, b))
 }

@@ -209,8 +209,10 @@ impl StateMachine {
         StateMachine {
             p,
             mode: p.start_mode,
-            paused: true,
-            pause_reason: Some("waiting for both hands above the navel".into()),
+            // With the gate, nothing counts until the hands are seen up; without it, at once.
+            paused: p.gate == GateMode::Skeleton,
+            pause_reason: (p.gate == GateMode::Skeleton)
+                .then(|| "waiting for both hands above the navel".into()),
             gate: Gate::default(),
             up_run: 0,
             menu_open: false,
