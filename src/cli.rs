@@ -785,3 +785,41 @@ pub fn eval_hand(
         crate::eval::hand::report(&e)
     ))
 }
+
+/// `pointpath eval edges`: both variants on a reference set, side by side.
+pub fn eval_edges(
+    reference: &Path,
+    grower: Grower,
+    backend: Backend,
+    json: Option<&Path>,
+    show: bool,
+) -> Result<String, CliError> {
+    use crate::eval::edges;
+    if let Some(p) = json {
+        io::output::check_file(p)?;
+    }
+    let r = edges::Reference::load(reference).map_err(CliError::Usage)?;
+    let dir = reference.parent().unwrap_or(Path::new("."));
+    let ctx = crate::gpu::select(backend)?;
+    let bar = progress(r.cases.len() as u64, show, "cases");
+    let t0 = std::time::Instant::now();
+    let results = edges::run(&r, dir, grower, ctx.as_ref(), &bar).map_err(CliError::Usage)?;
+    bar.finish_and_clear();
+    let mut out = format!(
+        "{}: {} cases ({}), {:?} grower, {:.1} s\n\n",
+        reference.display(),
+        r.cases.len(),
+        r.sensor,
+        grower,
+        t0.elapsed().as_secs_f64()
+    );
+    out += &edges::table(&results);
+    if let Some(p) = json {
+        let doc = serde_json::json!({"summary": edges::summarize(&results), "cases": results});
+        let text = serde_json::to_string_pretty(&doc).map_err(|e| in_file(p, e))?;
+        let mut o = Outputs::new();
+        o.file(p, text.as_bytes())?;
+        o.commit()?;
+    }
+    Ok(out)
+}

@@ -205,6 +205,17 @@ enum EvalCmd {
         #[arg(long)]
         json: Option<PathBuf>,
     },
+    /// Both edge variants against a `pointpath-edge-reference/1` set of real frames.
+    Edges {
+        reference: PathBuf,
+        #[arg(long, value_enum, default_value = "parallel")]
+        grower: Grower,
+        #[arg(long, value_enum, default_value = "auto")]
+        backend: Backend,
+        /// Write every case's figures as JSON here.
+        #[arg(long)]
+        json: Option<PathBuf>,
+    },
     /// The paper's Table 1: corner-point errors over repeated attempts on the material scenes.
     Corners {
         #[arg(long, default_value_t = 20)]
@@ -444,6 +455,18 @@ fn run() -> Result<Option<CliError>, CliError> {
                 plot.as_deref(),
                 tty
             )?
+        ),
+        Cmd::Eval {
+            what:
+                EvalCmd::Edges {
+                    reference,
+                    grower,
+                    backend,
+                    json,
+                },
+        } => print!(
+            "{}",
+            cli::eval_edges(&reference, grower, backend, json.as_deref(), tty)?
         ),
         Cmd::Info { input, args } => print!("{}", cli::info(&input, args.options())?),
     }

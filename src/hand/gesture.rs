@@ -1,7 +1,65 @@
 //! Gestures from finger counts (the paper's §3: fist 0, point 1, pistol 2, rock 3, open 4–6)
 //! and the debouncer that publishes a gesture only after M agreeing frames.
 
-pub use crate::scene::Gesture;
+/// Hand gestures of the paper's §3, by number of extended fingers.
+#[derive(
+    Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, serde::Serialize, serde::Deserialize,
+)]
+#[serde(rename_all = "snake_case")]
+pub enum Gesture {
+    Fist,
+    Point,
+    Pistol,
+    Rock,
+    Open,
+}
+
+impl Gesture {
+    pub const ALL: [Gesture; 5] = [
+        Gesture::Fist,
+        Gesture::Point,
+        Gesture::Pistol,
+        Gesture::Rock,
+        Gesture::Open,
+    ];
+
+    /// Lower-case name used in files.
+    pub fn name(self) -> &'static str {
+        match self {
+            Gesture::Fist => "fist",
+            Gesture::Point => "point",
+            Gesture::Pistol => "pistol",
+            Gesture::Rock => "rock",
+            Gesture::Open => "open",
+        }
+    }
+
+    /// Parses a lower-case name.
+    pub fn parse(s: &str) -> Result<Gesture, String> {
+        Gesture::ALL
+            .into_iter()
+            .find(|g| g.name() == s)
+            .ok_or_else(|| {
+                format!("unknown gesture '{s}' (expected fist, point, pistol, rock or open)")
+            })
+    }
+
+    /// Extended fingers: thumb, index, middle, ring, little.
+    pub fn extended(self) -> [bool; 5] {
+        match self {
+            Gesture::Fist => [false; 5],
+            Gesture::Point => [false, true, false, false, false],
+            Gesture::Pistol => [true, true, false, false, false],
+            Gesture::Rock => [true, true, false, false, true],
+            Gesture::Open => [true; 5],
+        }
+    }
+
+    /// Number of extended fingers.
+    pub fn fingers(self) -> u32 {
+        self.extended().iter().filter(|&&e| e).count() as u32
+    }
+}
 
 /// Gesture of a finger count: 0 fist, 1 point, 2 pistol, 3 rock, 4–6 open, more: none.
 pub fn from_count(n: usize) -> Option<Gesture> {

@@ -82,8 +82,6 @@ pub struct Region {
     pub pixels: usize,
     /// The plane the growing ended with (mean normal through the centroid).
     pub plane: Plane,
-    /// Pixels rejected at the region's border (the paper's edge points), as pixel indices.
-    pub edge_pixels: Vec<usize>,
     /// Refit iterations used (parallel variant; 1 for the sequential one).
     pub iterations: u32,
     /// False when the parallel variant stopped at `max_iters` still changing.
@@ -229,7 +227,6 @@ pub fn grow_parallel(
             ));
     let pl = st.plane;
     Ok(Region {
-        edge_pixels: outer_boundary(&mask, nf.k.width as usize, nf.k.height as usize),
         mask,
         pixels,
         plane: Plane {
@@ -241,7 +238,8 @@ pub fn grow_parallel(
     })
 }
 
-/// Pixels outside `mask` with a 4-neighbour inside it (the region's rejected border).
+/// Pixels outside `mask` with a 4-neighbour inside it: the region's rejected border (where the
+/// sequential grower turned pixels away, the paper's edge points).
 pub fn outer_boundary(mask: &[bool], w: usize, h: usize) -> Vec<usize> {
     // Only rows holding region pixels (and the one above and below) can hold its border.
     let Some(first) = mask.iter().position(|&m| m) else {

@@ -20,7 +20,6 @@ pub fn grow(nf: &NormalFrame, u: i64, v: i64, p: &GrowParams) -> Result<Region, 
     let cos_max = p.max_angle_deg.to_radians().cos();
     let mut state = vec![UNSEEN; w * h];
     let mut queue = VecDeque::new();
-    let mut edge = Vec::new();
     // Running sums: the mean normal and the plane through the centroid follow every addition.
     let (mut sn, mut sp, mut count) = ([0.0f64; 3], [0.0f64; 3], 0usize);
     let mut plane = plane0;
@@ -75,7 +74,6 @@ pub fn grow(nf: &NormalFrame, u: i64, v: i64, p: &GrowParams) -> Result<Region, 
                 }
             } else {
                 state[j] = EDGE;
-                edge.push(j);
             }
         }
     }
@@ -91,7 +89,6 @@ pub fn grow(nf: &NormalFrame, u: i64, v: i64, p: &GrowParams) -> Result<Region, 
         mask: state.iter().map(|&s| s == IN).collect(),
         pixels: count,
         plane,
-        edge_pixels: edge,
         iterations: 1,
         converged: true,
     })
@@ -148,12 +145,9 @@ mod tests {
                 assert_eq!(r.mask[(v * 40 + u) as usize], u < 25, "({u},{v})");
             }
         }
-        assert_eq!(
-            r.edge_pixels.len(),
-            30,
-            "one rejected pixel per row at column 25"
-        );
-        assert!(r.edge_pixels.iter().all(|&i| i % 40 == 25));
+        let border = crate::plane::outer_boundary(&r.mask, 40, 30);
+        assert_eq!(border.len(), 30, "one rejected pixel per row at column 25");
+        assert!(border.iter().all(|&i| i % 40 == 25));
         assert!((r.plane.normal[2] + 1.0).abs() < 1e-9 && (r.plane.d - 1.0).abs() < 1e-6);
         let r2 = grow(&nf, 32, 15, &p).unwrap();
         assert_eq!(r2.pixels, 15 * 30);

@@ -1,14 +1,19 @@
 //! Kinect v2 scene renderer: ray-cast depth sequences with sensor noise, skeletons and ground truth.
 
+mod build;
 pub mod config;
 pub mod geom;
 pub mod noise;
 pub mod operator;
+mod raycast;
 pub mod record;
 pub mod render;
+mod skeleton;
+mod truth;
 
+pub use crate::hand::gesture::Gesture;
 pub use config::SceneConfig;
-pub use operator::{Gesture, Side};
+pub use operator::Side;
 pub use render::{RenderedFrame, Scene};
 
 use std::path::PathBuf;

@@ -1,0 +1,134 @@
+//! The skeleton's hand ROI (the paper's §3): a square around the hand joint, sized ∝ 1/z, the
+//! depth band about the hand's nearest surface, and the 4-connected component at the joint.
+
+use super::fingertips::analyse;
+use super::{in_front, HandDetection, HandParams, HandSource, Roi, WristHint};
+use crate::frame::{Body, Frame, Intrinsics, TrackingState};
+
+pub(super) fn joint_px(b: &Body, name: &str, k: &Intrinsics) -> Option<([f64; 2], f64)> {
+    let j = b.tracked(name)?;
+    if j.state == TrackingState::NotTracked || !(j.p[2] > 0.1) {
+        return None;
+    }
+    Some((k.project(j.p)?, j.p[2]))
+}
+
+/// `arm`: the joints that give the direction toward the hand, in order of preference. The paper
+/// uses wrist → hand; the skeleton's wrist and hand joints are only centimetres apart and jitter
+/// by centimetres, so the forearm (elbow → detected palm centre) is tried first.
+#[allow(clippy::too_many_arguments)]
+pub(super) fn detect_at_joint(
+    frame: &Frame,
+    k: &Intrinsics,
+    p: &HandParams,
+    b: &Body,
+    side: HandSource,
+    hand: &str,
+    arm: [&str; 2],
+    bg: Option<&[u16]>,
+) -> Option<HandDetection> {
+    let (hp, hz) = joint_px(b, hand, k)?;
+    let (w, h) = (k.width as i64, k.height as i64);
+    let (hu, hv) = (hp[0].round() as i64, hp[1].round() as i64);
+    if hu < 0 || hv < 0 || hu >= w || hv >= h {
+        return None;
+    }
+    let wrist_px = arm.iter().find_map(|j| joint_px(b, j, k)).map(|(wp, _)| wp);
+    // The hand's depth: the nearest surface around the joint (the joint jitters by centimetres,
+    // and the hand is in front of what it points at).
+    let r = (0.05 * k.fx / hz).ceil() as i64;
+    let mut ds: Vec<u16> = Vec::new();
+    for y in (hv - r).max(0)..=(hv + r).min(h - 1) {
+        for x in (hu - r).max(0)..=(hu + r).min(w - 1) {
+            let d = frame.depth[(y * w + x) as usize];
+            if d > 0 && (d as f64 / 1000.0 - hz).abs() < 0.20 {
+                ds.push(d);
+            }
+        }
+    }
+    if ds.len() < 4 {
+        return None;
+    }
+    ds.sort_unstable();
+    let zh = ds[ds.len() / 10] as f64 / 1000.0;
+    let half = (p.roi_m * 0.5 * k.fx / zh).ceil() as i64;
+    let roi = Roi {
+        x0: (hu - half).max(0) as usize,
+        y0: (hv - half).max(0) as usize,
+        w: ((hu + half).min(w - 1) - (hu - half).max(0) + 1) as usize,
+        h: ((hv + half).min(h - 1) - (hv - half).max(0) + 1) as usize,
+    };
+    let margin = (p.bg_margin_m * 1000.0) as i32;
+    let back = p.band_back(bg.is_some());
+    let band = |i: usize, d: u16| {
+        in_front(d, bg, i, margin) && {
+            let z = d as f64 / 1000.0;
+            z >= zh - p.band_front_m && z <= zh + back
+        }
+    };
+    let mask = band_component(frame, k, &roi, band, (hu as usize, hv as usize), r as usize)?;
+    analyse(
+        frame,
+        k,
+        p,
+        side,
+        &roi,
+        mask,
+        wrist_px.map(WristHint::Point),
+    )
+}
+
+/// The 4-connected component of `band` pixels in the ROI nearest to `near` (within `search` px).
+pub(super) fn band_component(
+    frame: &Frame,
+    k: &Intrinsics,
+    roi: &Roi,
+    band: impl Fn(usize, u16) -> bool,
+    near: (usize, usize),
+    search: usize,
+) -> Option<Vec<bool>> {
+    let w = k.width as usize;
+    let inb = |x: usize, y: usize| {
+        let i = (roi.y0 + y) * w + roi.x0 + x;
+        band(i, frame.depth[i])
+    };
+    let (nx, ny) = (near.0 as i64 - roi.x0 as i64, near.1 as i64 - roi.y0 as i64);
+    let mut seed = None;
+    'outer: for rad in 0..=search as i64 {
+        for dy in -rad..=rad {
+            for dx in -rad..=rad {
+                if dx.abs().max(dy.abs()) != rad {
+                    continue;
+                }
+                let (x, y) = (nx + dx, ny + dy);
+                if x >= 0
+                    && y >= 0
+                    && (x as usize) < roi.w
+                    && (y as usize) < roi.h
+                    && inb(x as usize, y as usize)
+                {
+                    seed = Some((x as usize, y as usize));
+                    break 'outer;
+                }
+            }
+        }
+    }
+    let (sx, sy) = seed?;
+    let mut mask = vec![false; roi.w * roi.h];
+    let mut stack = vec![(sx, sy)];
+    mask[sy * roi.w + sx] = true;
+    while let Some((x, y)) = stack.pop() {
+        for (dx, dy) in [(-1i64, 0i64), (1, 0), (0, -1), (0, 1)] {
+            let (xx, yy) = (x as i64 + dx, y as i64 + dy);
+            if xx < 0 || yy < 0 || xx as usize >= roi.w || yy as usize >= roi.h {
+                continue;
+            }
+            let (xx, yy) = (xx as usize, yy as usize);
+            if !mask[yy * roi.w + xx] && inb(xx, yy) {
+                mask[yy * roi.w + xx] = true;
+                stack.push((xx, yy));
+            }
+        }
+    }
+    Some(mask)
+}

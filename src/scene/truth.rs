@@ -1,0 +1,155 @@
+//! Ground truth of a scene: the taught faces' planes, the true edge between them (clipped to
+//! both faces), and per frame each hand's fingertip, gesture and whether it is raised.
+
+use super::operator;
+use super::render::Scene;
+use crate::io::session::{Truth, TruthFrame, TruthHand, TruthPlane};
+
+impl Scene {
+    /// A named face's plane in the camera frame (`normal·p + d = 0`, normal out of the object).
+    pub fn face_plane(&self, name: &str) -> Option<TruthPlane> {
+        let f = self.faces.get(name)?;
+        let n = self.rot * f.normal;
+        let p = self.to_camera(f.corners[0]);
+        Some(TruthPlane {
+            normal: n.to_array(),
+            d: -n.dot(p),
+            name: name.into(),
+        })
+    }
+
+    /// The names of every face (for error messages and tools).
+    pub fn face_names(&self) -> Vec<String> {
+        self.faces.keys().cloned().collect()
+    }
+
+    /// The true edge between the two taught faces: the planes' intersection line clipped to both
+    /// face rectangles; start is the end further left in the image.
+    pub fn true_edge(&self) -> Option<([f64; 3], [f64; 3])> {
+        let [a, b] = [self.cfg.teach_faces.first()?, self.cfg.teach_faces.get(1)?];
+        let (fa, fb) = (self.faces.get(a)?, self.faces.get(b)?);
+        let dir = fa.normal.cross(fb.normal);
+        if dir.length() < 1e-6 {
+            return None;
+        }
+        let dir = dir.normalize();
+        // A point on both planes: solve in the span of the normals.
+        let (na, nb) = (fa.normal, fb.normal);
+        let (da, db) = (na.dot(fa.corners[0]), nb.dot(fb.corners[0]));
+        let nn = na.dot(nb);
+        let det = 1.0 - nn * nn;
+        let p0 = na * ((da - db * nn) / det) + nb * ((db - da * nn) / det);
+        let (mut t0, mut t1) = (f64::NEG_INFINITY, f64::INFINITY);
+        for f in [fa, fb] {
+            for k in 0..4 {
+                let (c0, c1) = (f.corners[k], f.corners[(k + 1) % 4]);
+                // Inside when (n × (c1 − c0)) · (p − c0) ≥ 0, linear in t. Face edges parallel to
+                // the line (the shared edge itself) only need the line not to lie outside them.
+                let e = f.normal.cross(c1 - c0);
+                let (g0, g1) = (e.dot(p0 - c0), e.dot(dir));
+                if g1.abs() < 1e-9 * e.length() {
+                    if g0 < -1e-7 * e.length() {
+                        return None;
+                    }
+                    continue;
+                }
+                let t = -g0 / g1;
+                if g1 > 0.0 {
+                    t0 = t0.max(t);
+                } else {
+                    t1 = t1.min(t);
+                }
+            }
+        }
+        if !(t0 < t1) || !t0.is_finite() || !t1.is_finite() {
+            return None;
+        }
+        let (s, e) = (self.to_camera(p0 + dir * t0), self.to_camera(p0 + dir * t1));
+        let us = self
+            .intrinsics
+            .project(s.to_array())
+            .map(|p| p[0])
+            .unwrap_or(0.0);
+        let ue = self
+            .intrinsics
+            .project(e.to_array())
+            .map(|p| p[0])
+            .unwrap_or(0.0);
+        Some(if us <= ue {
+            (s.to_array(), e.to_array())
+        } else {
+            (e.to_array(), s.to_array())
+        })
+    }
+
+    /// Truth without frames: the taught planes and the true edge end points.
+    pub fn truth_header(&self) -> Truth {
+        let planes = self
+            .cfg
+            .teach_faces
+            .iter()
+            .filter_map(|f| self.face_plane(f))
+            .collect();
+        let (start, end) = self.true_edge().unwrap_or(([0.0; 3], [0.0; 3]));
+        Truth {
+            planes,
+            start,
+            end,
+            frames: Vec::new(),
+        }
+    }
+
+    /// The truth of frame `i` alone (hand poses, fingertips, gestures), without ray casting
+    /// (`tip_visible` is false: nothing was rendered to see it).
+    pub fn render_truth_only(&self, i: usize) -> TruthFrame {
+        let t = i as f64 / self.cfg.fps;
+        let hands = match self
+            .cfg
+            .operator
+            .as_ref()
+            .map(|o| operator::pose(o, t, self.cam))
+        {
+            Some(op) => op
+                .hands
+                .iter()
+                .map(|(hp, hm)| self.truth_hand(hp, hm, &op))
+                .collect(),
+            None => Vec::new(),
+        };
+        TruthFrame {
+            index: i as u32,
+            hands,
+        }
+    }
+
+    /// A hand's truth: the fingertip on the visible surface of its end cap (moved toward the
+    /// camera by the cap radius), its pixel, gesture and whether it is above the navel.
+    pub(super) fn truth_hand(
+        &self,
+        hp: &operator::HandPose,
+        hm: &operator::HandModel,
+        op: &operator::OperatorPose,
+    ) -> TruthHand {
+        let spine_mid_z = op
+            .joints
+            .iter()
+            .find(|(n, _)| *n == "SpineMid")
+            .map(|j| j.1.z)
+            .unwrap_or(0.0);
+        let cap = self.to_camera(hm.tip);
+        let tip_c = cap - cap.normalize() * hm.tip_radius;
+        TruthHand {
+            side: hp.side.name().into(),
+            tip_px: self
+                .intrinsics
+                .project(tip_c.to_array())
+                .unwrap_or([-1.0, -1.0]),
+            tip: tip_c.to_array(),
+            gesture: hp.gesture.name().into(),
+            fingers: hp.gesture.fingers(),
+            palm: self.to_camera(hp.palm).to_array(),
+            raised: hp.palm.z > spine_mid_z,
+            tip_visible: false,
+        }
+    }
+}
