@@ -96,3 +96,45 @@ pub fn write_pictures(nf: &NormalFrame, dir: &std::path::Path) -> Result<(), cra
         &crate::viz::overlay::normal_picture(&nf.normals),
     )
 }
+
+/// Why an input gave no normal frame.
+#[derive(Debug, thiserror::Error)]
+pub enum FromInputError {
+    #[error("no frame at index {start} (the input has {len})")]
+    NoFrame { start: usize, len: usize },
+    #[error("every depth sample is 0 (no data)")]
+    NoData,
+    #[error(transparent)]
+    Io(#[from] crate::io::IoError),
+    #[error(transparent)]
+    Preprocess(#[from] PreprocessError),
+}
+
+/// The normal frame of an input: its first [`PreprocessConfig::frames`] frames from `start`
+/// averaged, filtered and turned into normals, on the GPU when `gpu` is given.
+///
+/// # Errors
+/// No frame at `start`, unreadable frames, frames without any depth, unknown intrinsics.
+pub fn from_input(
+    input: &crate::io::Input,
+    start: usize,
+    gpu: Option<&Arc<crate::gpu::GpuContext>>,
+) -> Result<NormalFrame, FromInputError> {
+    let k = input.require_intrinsics()?;
+    let cfg = PreprocessConfig::default();
+    let n = input.len().saturating_sub(start).min(cfg.frames as usize);
+    if n == 0 {
+        return Err(FromInputError::NoFrame {
+            start,
+            len: input.len(),
+        });
+    }
+    let frames: Vec<Vec<u16>> = (start..start + n)
+        .map(|i| input.load(i).map(|f| f.depth))
+        .collect::<Result<_, _>>()?;
+    if frames.iter().all(|f| f.iter().all(|&d| d == 0)) {
+        return Err(FromInputError::NoData);
+    }
+    let refs: Vec<&[u16]> = frames.iter().map(|f| f.as_slice()).collect();
+    Ok(normal_frame(k, &refs, cfg, gpu)?)
+}

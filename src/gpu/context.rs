@@ -20,6 +20,12 @@ pub enum GpuError {
     Map(String),
 }
 
+impl From<GpuError> for crate::chain::PreprocessError {
+    fn from(e: GpuError) -> Self {
+        crate::chain::PreprocessError::Gpu(e.to_string())
+    }
+}
+
 /// The adapter, device and queue everything runs on.
 pub struct GpuContext {
     pub adapter: wgpu::Adapter,

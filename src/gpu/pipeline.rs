@@ -5,9 +5,9 @@ use super::average::AverageStage;
 use super::bilateral::BilateralStage;
 use super::normals::NormalsStage;
 use super::GpuContext;
-use crate::cpu::normals::Vec4;
-use crate::cpu::preprocess::{Outputs, PreprocessError, Want};
+use crate::chain::{Outputs, PreprocessError, Want};
 use crate::frame::Intrinsics;
+use crate::normal_frame::Vec4;
 use crate::params::PreprocessConfig;
 use std::sync::Arc;
 
@@ -27,7 +27,7 @@ impl Stages {
     };
 }
 
-/// GPU version of [`crate::cpu::preprocess::CpuPreprocessor`].
+/// GPU version of the CPU chain (`cpu::preprocess::CpuPreprocessor`), computing the same function.
 pub struct FramePipeline {
     ctx: Arc<GpuContext>,
     k: Intrinsics,

@@ -117,3 +117,34 @@ impl FrameHands {
         s
     }
 }
+
+/// Streams the hands of successive frames as one JSON document,
+/// `{"params": {…}, "frames": [{…}, …]}`, without holding the frames.
+pub struct JsonStream<W: std::io::Write> {
+    w: W,
+    first: bool,
+}
+
+impl<W: std::io::Write> JsonStream<W> {
+    /// Writes the document's head.
+    pub fn begin(mut w: W, p: &HandParams) -> std::io::Result<Self> {
+        let head = serde_json::to_string(p).map_err(std::io::Error::other)?;
+        write!(w, "{{\"params\": {head}, \"frames\": [")?;
+        Ok(JsonStream { w, first: true })
+    }
+
+    /// Appends one frame.
+    pub fn push(&mut self, f: &FrameHands) -> std::io::Result<()> {
+        let s = serde_json::to_string(f).map_err(std::io::Error::other)?;
+        write!(self.w, "{}\n{s}", if self.first { "" } else { "," })?;
+        self.first = false;
+        Ok(())
+    }
+
+    /// Closes the document and flushes; returns the writer.
+    pub fn finish(mut self) -> std::io::Result<W> {
+        write!(self.w, "\n]}}\n")?;
+        self.w.flush()?;
+        Ok(self.w)
+    }
+}

@@ -4,6 +4,7 @@
 
 pub mod calib;
 pub mod pose;
+pub mod program;
 pub mod safety;
 pub mod send;
 pub mod writers;

@@ -133,3 +133,72 @@ pub enum SendRefused {
     #[error("sending failed: {0}")]
     Send(#[from] SendError),
 }
+
+fn round3(p: [f64; 3]) -> [f64; 3] {
+    p.map(|v| (v * 1000.0).round() / 1000.0)
+}
+
+/// The teach-in as text for the terminal: rate, the gate, every event, the edge and the path
+/// with its frame. Returns the text and, when no path was taught, why.
+pub fn summary(r: &TeachResult, name: &str) -> (String, Option<String>) {
+    use std::fmt::Write as _;
+    let mut s = format!(
+        "pointpath teach: {name} — {} frames, {:.1} frames/s in the teach loop\n",
+        r.frames,
+        r.frames as f64 / r.loop_s.max(1e-9)
+    );
+    s += match r.gate {
+        super::GateMode::Skeleton => {
+            "safety gate: on (input counts only while both hands are above the navel)\n"
+        }
+        super::GateMode::Off => {
+            "safety gate: OFF (--no-skeleton): every gesture counts, wherever the hands are\n"
+        }
+    };
+    s += "\nevents:\n";
+    for e in &r.events {
+        let detail = if e.detail.is_null() {
+            String::new()
+        } else {
+            e.detail.to_string()
+        };
+        let gate = if e.gate.is_some() { "  [gate off]" } else { "" };
+        let _ = writeln!(s, "  {:>8.1} ms  {:<12} {detail}{gate}", e.t_ms, e.kind);
+    }
+    let (Some(e), Some(path)) = (&r.edge, &r.path) else {
+        let mut why = format!("no path was taught: {} plane(s) saved", r.planes.len());
+        if r.gate == super::GateMode::Skeleton && !r.events.iter().any(|e| e.kind == "resumed") {
+            why += "; the safety gate never opened (both hands must be above the navel, with the skeleton's spine and hand joints tracked)";
+        }
+        let _ = writeln!(s, "\n{why}");
+        return (s, Some(why));
+    };
+    let seg = e.segment(Method::Accurate);
+    let _ = writeln!(
+        s,
+        "\nedge ({:.1}° between the planes, {} edge points)",
+        e.angle_deg,
+        e.edge_points.len()
+    );
+    let _ = writeln!(
+        s,
+        "  camera frame: start {:?} end {:?} (m)",
+        round3(seg.start),
+        round3(seg.end)
+    );
+    match path.frame {
+        PathFrame::RobotBase => {
+            let _ = writeln!(
+                s,
+                "  robot frame:  start {:?} end {:?} (m), quaternion {:?}",
+                round3(path.start.position),
+                round3(path.end.position),
+                path.start.quaternion.map(|q| (q * 1e4).round() / 1e4)
+            );
+        }
+        PathFrame::Camera => {
+            s += "  NOT CALIBRATED: the path is in the camera frame (pass --calib FILE for the robot base frame); the programs say so\n";
+        }
+    }
+    (s, None)
+}

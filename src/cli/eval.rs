@@ -1,0 +1,142 @@
+//! `pointpath bench` and `eval corners | edges | hand`.
+
+use super::{in_file, open_scene, progress, CliError};
+use crate::gpu::Backend;
+use crate::io;
+use crate::io::Outputs;
+use crate::plane::Grower;
+use crate::scene::Scene;
+use std::fmt::Write as _;
+use std::path::Path;
+
+/// `pointpath bench`: the timing table (and JSON rows when asked).
+pub fn bench(
+    backend: Backend,
+    iters: usize,
+    json: Option<&Path>,
+    show: bool,
+) -> Result<String, CliError> {
+    let ctx = crate::gpu::select(backend)?;
+    let bar = progress(0, show, "benchmarking");
+    let (text, rows) = crate::eval::bench::report(ctx.as_ref(), iters).map_err(CliError::Usage)?;
+    bar.finish_and_clear();
+    if let Some(p) = json {
+        let s = serde_json::to_string_pretty(&rows).map_err(|e| in_file(p, e))?;
+        let mut o = Outputs::new();
+        o.file(p, s.as_bytes())?;
+        o.commit()?;
+    }
+    Ok(text)
+}
+
+/// `pointpath eval corners`: the paper's Table 1; JSON and a plot when asked.
+pub fn eval_corners(
+    attempts: usize,
+    grower: Grower,
+    backend: Backend,
+    json: Option<&Path>,
+    plot: Option<&Path>,
+    show: bool,
+) -> Result<String, CliError> {
+    use crate::eval::corners;
+    let ctx = crate::gpu::select(backend)?;
+    let scenes = ["cardboard_box", "aluminium_treated", "aluminium_angle"];
+    let bar = progress((attempts * scenes.len()) as u64, show, "attempts");
+    let t0 = std::time::Instant::now();
+    let rows = corners::run(&scenes, attempts.max(1), grower, ctx.as_ref(), &bar)
+        .map_err(CliError::Usage)?;
+    bar.finish_and_clear();
+    let mut out = format!(
+        "Corner-point error (the paper's Table 1), {attempts} attempts per scene, {:?} grower on {}, {:.1} s\n\n",
+        grower,
+        ctx.as_ref().map(|c| c.info.name.clone()).unwrap_or_else(|| "cpu".into()),
+        t0.elapsed().as_secs_f64()
+    );
+    out += &corners::table(&rows);
+    let mut o = Outputs::new();
+    if let Some(p) = json {
+        let text = serde_json::to_string_pretty(&rows).map_err(|e| in_file(p, e))?;
+        o.file(p, text.as_bytes())?;
+    }
+    if let Some(p) = plot {
+        let png = corners::plot(&rows).map_err(|e| in_file(p, e))?;
+        o.file(p, &png)?;
+        let _ = writeln!(out, "\nplot: {}", p.display());
+    }
+    o.commit()?;
+    Ok(out)
+}
+
+/// `pointpath eval hand`.
+pub fn eval_hand(
+    scenes: &[String],
+    frames: Option<usize>,
+    json: Option<&Path>,
+    show: bool,
+) -> Result<String, CliError> {
+    let names: Vec<String> = if scenes.is_empty() {
+        vec!["gestures".into()]
+    } else {
+        scenes.to_vec()
+    };
+    let loaded: Vec<Scene> = names
+        .iter()
+        .map(|n| open_scene(n))
+        .collect::<Result<_, _>>()?;
+    let total: usize = loaded
+        .iter()
+        .map(|s| frames.unwrap_or(usize::MAX).min(s.frame_count()))
+        .sum();
+    let bar = progress(total as u64, show, "frames");
+    let e = crate::eval::hand::run(&loaded, &crate::hand::HandParams::default(), frames, &bar);
+    bar.finish_and_clear();
+    if let Some(p) = json {
+        let text = serde_json::to_string_pretty(&e).map_err(|e| in_file(p, e))?;
+        let mut o = Outputs::new();
+        o.file(p, text.as_bytes())?;
+        o.commit()?;
+    }
+    Ok(format!(
+        "scenes: {}\n{}",
+        names.join(", "),
+        crate::eval::hand::report(&e)
+    ))
+}
+
+/// `pointpath eval edges`: both variants on a reference set, side by side.
+pub fn eval_edges(
+    reference: &Path,
+    grower: Grower,
+    backend: Backend,
+    json: Option<&Path>,
+    show: bool,
+) -> Result<String, CliError> {
+    use crate::eval::edges;
+    if let Some(p) = json {
+        io::output::check_file(p)?;
+    }
+    let r = edges::Reference::load(reference).map_err(CliError::Usage)?;
+    let dir = reference.parent().unwrap_or(Path::new("."));
+    let ctx = crate::gpu::select(backend)?;
+    let bar = progress(r.cases.len() as u64, show, "cases");
+    let t0 = std::time::Instant::now();
+    let results = edges::run(&r, dir, grower, ctx.as_ref(), &bar).map_err(CliError::Usage)?;
+    bar.finish_and_clear();
+    let mut out = format!(
+        "{}: {} cases ({}), {:?} grower, {:.1} s\n\n",
+        reference.display(),
+        r.cases.len(),
+        r.sensor,
+        grower,
+        t0.elapsed().as_secs_f64()
+    );
+    out += &edges::table(&results);
+    if let Some(p) = json {
+        let doc = serde_json::json!({"summary": edges::summarize(&results), "cases": results});
+        let text = serde_json::to_string_pretty(&doc).map_err(|e| in_file(p, e))?;
+        let mut o = Outputs::new();
+        o.file(p, text.as_bytes())?;
+        o.commit()?;
+    }
+    Ok(out)
+}

@@ -1,0 +1,104 @@
+//! The commands of `pointpath` as library calls (src/main.rs parses the arguments): each turns
+//! its options into calls of the library and the results into text. No perception, drawing or
+//! file-format logic lives here. One file per group of commands: [`perception`] (preprocess,
+//! edge, hand), [`robot`] (calibrate, program), [`teach`] (the main job), [`eval`] (the
+//! evaluations and the benchmark).
+
+mod eval;
+mod perception;
+mod robot;
+mod teach;
+
+pub use eval::{bench, eval_corners, eval_edges, eval_hand};
+pub use perception::{edge, hand, preprocess};
+pub use robot::{calibrate, program, ProgramCli};
+pub use teach::{teach, teach_run, TeachCli, TeachRun};
+
+use crate::io::{self, InputOptions};
+use crate::scene::Scene;
+use std::path::Path;
+
+/// Errors that end a command: one clear line for the user.
+#[derive(Debug, thiserror::Error)]
+pub enum CliError {
+    #[error(transparent)]
+    Io(#[from] io::IoError),
+    #[error(transparent)]
+    Scene(#[from] crate::scene::SceneError),
+    #[error("{0}")]
+    Usage(String),
+    #[error(transparent)]
+    Gpu(#[from] crate::gpu::GpuError),
+    #[error(transparent)]
+    Preprocess(#[from] crate::cpu::preprocess::PreprocessError),
+    #[error(transparent)]
+    Calib(#[from] crate::robot::CalibError),
+    #[error(transparent)]
+    Teach(#[from] crate::teach::run::TeachError),
+    #[error(transparent)]
+    Output(#[from] crate::teach::output::OutputError),
+    #[error(transparent)]
+    EdgeJson(#[from] crate::edge::json::EdgeJsonError),
+    #[error("{0}")]
+    Send(String),
+    /// A failure that belongs to a file: its name first.
+    #[error("{path}: {msg}")]
+    In { path: String, msg: String },
+}
+
+/// A failure that names the file it concerns.
+pub fn in_file(path: &Path, e: impl std::fmt::Display) -> CliError {
+    CliError::In {
+        path: path.display().to_string(),
+        msg: e.to_string(),
+    }
+}
+
+/// What a command printed, and whether it failed after printing (a teach-in that taught no path,
+/// a program that could not be sent): the text is shown, then the failure, and the exit code is
+/// non-zero.
+#[derive(Debug)]
+pub struct Report {
+    pub text: String,
+    pub failure: Option<CliError>,
+}
+
+/// A progress bar on stderr (hidden when `show` is false).
+pub fn progress(n: u64, show: bool, what: &str) -> indicatif::ProgressBar {
+    if !show {
+        return indicatif::ProgressBar::hidden();
+    }
+    let b = indicatif::ProgressBar::new(n);
+    b.set_style(
+        indicatif::ProgressStyle::with_template("{msg} [{bar:40}] {pos}/{len} {per_sec} eta {eta}")
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar())
+            .progress_chars("=> "),
+    );
+    b.set_message(what.to_string());
+    b
+}
+
+/// Opens a scene by path, or by built-in name.
+pub fn open_scene(spec: &str) -> Result<Scene, CliError> {
+    Ok(crate::scene::record::open(spec)?)
+}
+
+pub use crate::scene::record::RenderOptions;
+
+/// `pointpath render`: a scene into a session directory.
+pub fn render(
+    scene: &mut Scene,
+    out: &Path,
+    opts: &RenderOptions,
+    show: bool,
+) -> Result<usize, CliError> {
+    let bar = progress(0, show, "rendering");
+    let n = crate::scene::record::render_to(scene, out, opts, &bar)?;
+    bar.finish_and_clear();
+    Ok(n)
+}
+
+/// `pointpath info`.
+pub fn info(path: &Path, opts: InputOptions) -> Result<String, CliError> {
+    Ok(io::info::summary(path, opts)?)
+}

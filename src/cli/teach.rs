@@ -1,0 +1,203 @@
+//! `pointpath teach`, the main job: a scene or a recording through the teach loop, the printout,
+//! the outputs written together, then the send.
+
+use super::{in_file, open_scene, progress, CliError, Report};
+use crate::gpu::Backend;
+use crate::io::{self, Input, InputOptions, InputSource};
+use crate::robot::Workspace;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+/// Options of `pointpath teach`.
+#[derive(Clone, Debug)]
+pub struct TeachCli {
+    /// A recording (session directory, folder of depth PNGs, PNG, PCD) or a scene (file or
+    /// built-in name); `None`: the built-in cardboard_box scene.
+    pub input: Option<String>,
+    /// How to read inputs that do not describe themselves (PNG intrinsics and depth unit).
+    pub input_opts: InputOptions,
+    pub out: PathBuf,
+    pub json: Option<PathBuf>,
+    pub backend: Backend,
+    pub calib: Option<PathBuf>,
+    pub send_ur: Option<String>,
+    pub workspace: Workspace,
+    pub seed: Option<u64>,
+    /// Drop the bodies from every frame (a plain depth camera) and run without the safety gate.
+    pub no_skeleton: bool,
+    pub progress: bool,
+}
+
+impl TeachCli {
+    /// The defaults of `pointpath teach` on `input`.
+    pub fn new(input: Option<String>, out: PathBuf) -> Self {
+        TeachCli {
+            input,
+            input_opts: InputOptions::default(),
+            out,
+            json: None,
+            backend: Backend::Auto,
+            calib: None,
+            send_ur: None,
+            workspace: Workspace::default(),
+            seed: None,
+            no_skeleton: false,
+            progress: false,
+        }
+    }
+}
+
+/// True when `spec` names a recording rather than a scene.
+fn is_recording(spec: &str) -> bool {
+    let p = Path::new(spec);
+    p.is_dir()
+        || p.extension()
+            .is_some_and(|e| e.eq_ignore_ascii_case("png") || e.eq_ignore_ascii_case("pcd"))
+}
+
+/// Runs the teach loop over the input of `o`: the result, the truth (when the input has one),
+/// the input's name and the error that stopped reading (the teach-in up to there is kept).
+pub fn teach_run(o: &TeachCli) -> Result<TeachRun, CliError> {
+    use crate::teach::run::{run_source, TeachOptions};
+    let ctx = crate::gpu::select(o.backend)?;
+    let mut opts = TeachOptions::default();
+    if let Some(p) = &o.calib {
+        opts.calib = Some(crate::robot::Transform::load(p)?);
+    }
+    if o.no_skeleton {
+        opts.teach.gate = crate::teach::GateMode::Off;
+    }
+    let spec = o.input.clone().unwrap_or_else(|| "cardboard_box".into());
+    if is_recording(&spec) {
+        let p = Path::new(&spec);
+        let input = Input::open(p, o.input_opts)?;
+        if !o.no_skeleton && !input.has_bodies() {
+            return Err(in_file(
+                p,
+                "no frame has a skeleton, and the safety gate needs one (input counts only while both hands are above the navel); pass --no-skeleton to teach without the gate",
+            ));
+        }
+        let truth = input.session().map(|s| s.truth()).transpose()?.flatten();
+        let mut src = InputSource::new(input)?;
+        let bar = progress(input_len(&src), o.progress, "teaching");
+        let (result, stopped) = run_source(&mut src, opts, o.no_skeleton, ctx, &bar)?;
+        bar.finish_and_clear();
+        Ok(TeachRun {
+            result,
+            truth,
+            name: spec,
+            stopped,
+        })
+    } else {
+        let mut scene = open_scene(&spec)?;
+        if let Some(s) = o.seed {
+            scene.set_seed(s);
+        }
+        let truth = scene.truth_header();
+        let name = scene.cfg.name.clone();
+        let mut src = crate::scene::record::SceneSource::new(&mut scene);
+        let bar = progress(scene_len(&src), o.progress, "teaching");
+        let (result, stopped) = run_source(&mut src, opts, o.no_skeleton, ctx, &bar)?;
+        bar.finish_and_clear();
+        Ok(TeachRun {
+            result,
+            truth: (!truth.planes.is_empty()).then_some(truth),
+            name,
+            stopped,
+        })
+    }
+}
+
+fn input_len(s: &InputSource) -> u64 {
+    use crate::io::FrameSource;
+    s.len_hint().unwrap_or(0) as u64
+}
+
+fn scene_len(s: &crate::scene::record::SceneSource) -> u64 {
+    use crate::io::FrameSource;
+    s.len_hint().unwrap_or(0) as u64
+}
+
+/// What [`teach_run`] produced.
+pub struct TeachRun {
+    pub result: crate::teach::run::TeachResult,
+    pub truth: Option<crate::io::session::Truth>,
+    pub name: String,
+    pub stopped: Option<crate::teach::run::TeachError>,
+}
+
+/// `pointpath teach`: the main job. Prints the events and the path; writes the programs, the
+/// overlay and the JSON together; then sends (calibrated paths only) and reports the outcome.
+pub fn teach(o: &TeachCli) -> Result<Report, CliError> {
+    if o.send_ur.is_some() && o.calib.is_none() {
+        return Err(CliError::Usage(
+            "--send-ur needs --calib: without a calibration the path is in the camera frame, not the robot's".into(),
+        ));
+    }
+    io::output::check_dir(&o.out)?;
+    if let Some(j) = &o.json {
+        io::output::check_file(j)?;
+    }
+    let TeachRun {
+        result: r,
+        truth,
+        name,
+        stopped,
+    } = teach_run(o)?;
+    let (mut s, no_path) = crate::teach::output::summary(&r, &name);
+    let mut doc = crate::teach::output::document(&r, &name);
+    if let Some(err) = truth
+        .as_ref()
+        .and_then(|t| crate::eval::corners::teach_errors(&r, t))
+    {
+        let _ = writeln!(
+            s,
+            "  corner error against truth: start {:.2} mm, end {:.2} mm{}",
+            err.start_mm,
+            err.end_mm,
+            if err.swapped {
+                " (the segment runs backwards)"
+            } else {
+                ""
+            }
+        );
+        doc["truth_error_mm"] =
+            serde_json::json!({"start": err.start_mm, "end": err.end_mm, "swapped": err.swapped});
+    }
+    let mut failure: Option<CliError> = stopped
+        .map(|e| {
+            CliError::Usage(format!(
+                "{name}: reading stopped: {e} (what was taught before is kept)"
+            ))
+        })
+        .or(no_path.map(CliError::Usage));
+    let written = crate::teach::output::write(&r, &doc, &o.out, o.json.as_deref(), &o.workspace)?;
+    if !written.is_empty() {
+        let names: Vec<String> = written.iter().map(|p| p.display().to_string()).collect();
+        let _ = writeln!(s, "  wrote {}", names.join(", "));
+    }
+    if let Some(host) = &o.send_ur {
+        if failure.is_none() {
+            match crate::teach::output::send(
+                &r,
+                host,
+                &o.workspace,
+                std::time::Duration::from_secs(3),
+            ) {
+                Ok(d) => {
+                    let _ = writeln!(
+                        s,
+                        "  sent the URScript program ({} bytes) to {}; the controller went on sending state",
+                        d.bytes, d.addr
+                    );
+                }
+                Err(e) => {
+                    failure = Some(CliError::Send(format!("{e} (the path files are written)")))
+                }
+            }
+        } else {
+            s += "  not sent to the robot: the teach-in did not complete\n";
+        }
+    }
+    Ok(Report { text: s, failure })
+}
