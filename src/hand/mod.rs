@@ -1,6 +1,7 @@
 //! Fingertips and gestures from the depth image (the paper's §3): skeleton hand joint → ROI →
 //! depth-band foreground → contour → Voronoi largest empty circle (palm) → k-curvature in merged
-//! contour ROIs around the hull's candidates → 3.5·r arm circle and 110° cone filters → finger
+//! contour ROIs around the hull's candidates → arm circle (the paper's 3.5·r; 4.5·r here) and 110° cone
+//! filters → finger
 //! count → gesture → debounce. Without a skeleton the hands are the nearest hand-sized extremities.
 
 mod axis;
@@ -35,7 +36,10 @@ pub struct HandParams {
     /// already removes the surface, so a finger pointing away from the camera (down onto a
     /// bench, 10 cm deeper than the knuckles) is kept whole.
     pub band_back_bg_m: f64,
-    /// Candidates beyond this many palm radii from the palm centre are the arm (§3: 3.5·r).
+    /// Candidates beyond this many palm radii from the palm centre are the arm. The paper (§3)
+    /// uses 3.5·r; the default here is 4.5·r: with 3.5·r, `eval hand` on the gestures scene
+    /// falls from 99.1 % to 49.2 % gesture accuracy (extended fingertips lie beyond 3.5 radii of
+    /// the largest empty circle at Kinect v2 resolution and are dropped as arm).
     pub arm_circle: f64,
     /// Candidates more than this many degrees from the wrist → hand-centre direction are
     /// dropped (§3: 110°).

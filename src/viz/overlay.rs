@@ -69,7 +69,7 @@ pub fn edge_overlay(
     c
 }
 
-/// Draws the paper's Fig. 3 for one hand: contour, Voronoi edges, palm circle, the 3.5·r arm
+/// Draws the paper's Fig. 3 for one hand: contour, Voronoi edges, palm circle, the arm
 /// circle, the 110° cone, hull candidates (kept green, dropped grey), fingertips, pointed pixel.
 pub fn hand_overlay(
     c: &mut Canvas,
