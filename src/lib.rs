@@ -1,5 +1,6 @@
 //! pointpath: teach an industrial robot a glue or weld path by pointing at a depth camera.
 
+pub mod background;
 pub mod chain;
 pub mod cli;
 pub mod cpu;

@@ -68,7 +68,11 @@ enum Cmd {
     },
     /// Render a scene file (or built-in scene name) into a session directory with ground truth.
     Render {
-        scene: String,
+        /// A scene file or built-in name (not with --randomize).
+        scene: Option<String>,
+        /// Render the randomized teach-in scene of this seed instead (see `scene::random`).
+        #[arg(long)]
+        randomize: Option<u64>,
         #[arg(long)]
         out: PathBuf,
         #[arg(long)]
@@ -205,6 +209,23 @@ enum EvalCmd {
         #[arg(long)]
         json: Option<PathBuf>,
     },
+    /// Randomized teach-ins end to end: success rate, corner errors, failures by cause.
+    Teach {
+        /// Number of scenes.
+        #[arg(long, default_value_t = 50)]
+        scenes: usize,
+        /// First seed (tuning used 0–999; quote held-out figures from 10000 on).
+        #[arg(long, default_value_t = 10_000)]
+        seed: u64,
+        #[arg(long, value_enum, default_value = "auto")]
+        backend: Backend,
+        /// Write every case as JSON here.
+        #[arg(long)]
+        json: Option<PathBuf>,
+        /// A PNG plot of the corner errors per sensor model and pointing style.
+        #[arg(long)]
+        plot: Option<PathBuf>,
+    },
     /// Both edge variants against a `pointpath-edge-reference/1` set of real frames.
     Edges {
         reference: PathBuf,
@@ -281,12 +302,21 @@ fn run() -> Result<Option<CliError>, CliError> {
     match cli.cmd {
         Cmd::Render {
             scene,
+            randomize,
             out,
             seed,
             frames,
             preview,
         } => {
-            let mut sc = cli::open_scene(&scene)?;
+            let mut sc = match (scene, randomize) {
+                (Some(s), None) => cli::open_scene(&s)?,
+                (None, Some(r)) => cli::random_scene(r)?,
+                _ => {
+                    return Err(CliError::Usage(
+                        "give a scene (file or built-in name) or --randomize SEED".into(),
+                    ))
+                }
+            };
             let t0 = std::time::Instant::now();
             let opts = RenderOptions {
                 seed,
@@ -467,6 +497,19 @@ fn run() -> Result<Option<CliError>, CliError> {
         } => print!(
             "{}",
             cli::eval_edges(&reference, grower, backend, json.as_deref(), tty)?
+        ),
+        Cmd::Eval {
+            what:
+                EvalCmd::Teach {
+                    scenes,
+                    seed,
+                    backend,
+                    json,
+                    plot,
+                },
+        } => print!(
+            "{}",
+            cli::eval_teach(scenes, seed, backend, json.as_deref(), plot.as_deref(), tty)?
         ),
         Cmd::Info { input, args } => print!("{}", cli::info(&input, args.options())?),
     }

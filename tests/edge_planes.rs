@@ -144,19 +144,23 @@ fn real_kinect_v1_box_on_carpet() {
                 "edge {len} m long; the box is about 0.2 m wide"
             );
         }
-        // The accurate ends stay on the observed edge: each within 15 mm of an edge point (the
-        // walk does not run past the data), and the segment spans at least 90 % of the points'
-        // extent along the line (it does not stop short).
+        // The accurate ends stay on the observed face: each within 15 mm of a point of the
+        // front face's plane (the ends do not run past the data), and the segment spans at
+        // least 90 % of the edge points' extent along the line (it does not stop short).
+        let front = &e.planes[1].plane;
         let near = |q: [f64; 3]| {
-            e.edge_points
+            nf.vertices
                 .iter()
-                .map(|p| (0..3).map(|c| (p[c] - q[c]).powi(2)).sum::<f64>().sqrt())
+                .filter(|v| v[3] > 0.0)
+                .map(|v| [v[0] as f64, v[1] as f64, v[2] as f64])
+                .filter(|v| front.dist(*v).abs() < 0.005)
+                .map(|v| (0..3).map(|c| (v[c] - q[c]).powi(2)).sum::<f64>().sqrt())
                 .fold(f64::INFINITY, f64::min)
         };
         for q in [e.accurate.start, e.accurate.end] {
             assert!(
                 near(q) < 0.015,
-                "an accurate end is {} m from every edge point",
+                "an accurate end is {} m from every point of the front face",
                 near(q)
             );
         }

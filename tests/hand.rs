@@ -187,7 +187,10 @@ fn skeleton_free_mode_finds_both_hands_right_hand_first() {
     // raised fist. With the hands-down first frame as background and no bodies, both are
     // found, the pointing (right) hand first, its fingertip on the true one.
     let mut s = Scene::builtin("cardboard_box").unwrap();
-    let bg = s.render(0).frame.depth;
+    let mut bg = pointpath::background::Background::new(s.intrinsics, Default::default());
+    for i in 0..5 {
+        bg.push(&s.render(i).frame.depth);
+    }
     let rf = s.render(100);
     let mut f = rf.frame;
     f.bodies.clear();

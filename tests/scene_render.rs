@@ -53,7 +53,11 @@ fn same_seed_gives_identical_session_bytes_and_other_seed_differs() {
         files(&tmp.path().join("b")),
         files(&tmp.path().join("c")),
     );
-    assert_eq!(a.len(), 6, "session.json, truth.json and 4 depth PNGs");
+    assert_eq!(
+        a.len(),
+        7,
+        "session.json, truth.json, scene.toml and 4 depth PNGs"
+    );
     assert_eq!(a, b);
     assert_ne!(a, c);
 }

@@ -140,3 +140,45 @@ pub fn eval_edges(
     }
     Ok(out)
 }
+
+/// `pointpath eval teach`: randomized teach-ins.
+pub fn eval_teach(
+    scenes: usize,
+    seed: u64,
+    backend: Backend,
+    json: Option<&Path>,
+    plot: Option<&Path>,
+    show: bool,
+) -> Result<String, CliError> {
+    use crate::eval::teach;
+    for p in json.iter().chain(plot.iter()) {
+        io::output::check_file(p)?;
+    }
+    let ctx = crate::gpu::select(backend)?;
+    let bar = progress(scenes as u64, show, "teach-ins");
+    let t0 = std::time::Instant::now();
+    let cases = teach::run(seed, scenes, ctx.as_ref(), &bar).map_err(CliError::Usage)?;
+    bar.finish_and_clear();
+    let mut out = format!(
+        "Randomized teach-ins, seeds {seed}–{} ({}), on {}, {:.0} s; success: both corners within {} mm\n\n",
+        seed + scenes as u64 - 1,
+        if seed >= 10_000 { "held out" } else { "tuning range" },
+        ctx.as_ref().map(|c| c.info.name.clone()).unwrap_or_else(|| "cpu".into()),
+        t0.elapsed().as_secs_f64(),
+        teach::SUCCESS_MM
+    );
+    out += &teach::table(&cases);
+    let mut o = Outputs::new();
+    if let Some(p) = json {
+        let doc = serde_json::json!({"rows": teach::rows(&cases), "cases": cases});
+        let text = serde_json::to_string_pretty(&doc).map_err(|e| in_file(p, e))?;
+        o.file(p, text.as_bytes())?;
+    }
+    if let Some(p) = plot {
+        let png = teach::plot(&cases).map_err(|e| in_file(p, e))?;
+        o.file(p, &png)?;
+        let _ = writeln!(out, "\nplot: {}", p.display());
+    }
+    o.commit()?;
+    Ok(out)
+}

@@ -9,7 +9,7 @@ mod perception;
 mod robot;
 mod teach;
 
-pub use eval::{bench, eval_corners, eval_edges, eval_hand};
+pub use eval::{bench, eval_corners, eval_edges, eval_hand, eval_teach};
 pub use perception::{edge, hand, preprocess};
 pub use robot::{calibrate, program, ProgramCli};
 pub use teach::{teach, teach_run, TeachCli, TeachRun};
@@ -84,6 +84,14 @@ pub fn open_scene(spec: &str) -> Result<Scene, CliError> {
 }
 
 pub use crate::scene::record::RenderOptions;
+
+/// The randomized teach-in scene of `seed` (see [`crate::scene::random`]).
+pub fn random_scene(seed: u64) -> Result<Scene, CliError> {
+    let r = crate::scene::random::generate(seed);
+    let mut s = Scene::from_config(r.cfg.clone(), Path::new(&format!("random {seed}")))?;
+    s.source_toml = r.toml();
+    Ok(s)
+}
 
 /// `pointpath render`: a scene into a session directory.
 pub fn render(

@@ -145,7 +145,9 @@ pub fn hand(
     let input = Input::open(path, opts)?;
     let k = input.require_intrinsics()?;
     let bg = if background {
-        Some(input.load(0)?.depth)
+        let mut b = crate::background::Background::new(k, Default::default());
+        b.push(&input.load(0)?.depth);
+        Some(b)
     } else {
         None
     };

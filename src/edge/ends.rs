@@ -138,6 +138,142 @@ pub fn silhouette_extension(nf: &NormalFrame, l: &Line, t_end: f64, sign: f64) -
     Some(cover * m_per_px)
 }
 
+/// Metres along `l` per pixel in the image near parameter `t`.
+pub fn metres_per_pixel(nf: &NormalFrame, l: &Line, t: f64) -> Option<f64> {
+    let a = nf.k.project(l.at(t))?;
+    let b = nf.k.project(l.at(t + 0.001))?;
+    let px = ((b[0] - a[0]).powi(2) + (b[1] - a[1]).powi(2)).sqrt() / 0.001;
+    (px > 1e-6).then(|| 1.0 / px)
+}
+
+/// One face's extent along the edge line: the parameters (along `l`) of its own points next to
+/// the line — valid vertices within `tol` of the face's plane, between `r0` and `r1` metres from
+/// the line into the face (along `into`, the unit in-plane direction away from the line) — as
+/// the contiguous run of them around `t_mid` (gaps up to `gap` metres are bridged: holes and
+/// shadows at a contact). Returns the extreme parameters of the run.
+#[allow(clippy::too_many_arguments)]
+pub fn face_extent(
+    nf: &NormalFrame,
+    plane: &Plane,
+    l: &Line,
+    into: [f64; 3],
+    tol: f64,
+    (r0, r1): (f64, f64),
+    t_mid: f64,
+    gap: f64,
+) -> Option<(f64, f64)> {
+    let (w, h) = (nf.k.width as usize, nf.k.height as usize);
+    let (p0, d, s) = (v(l.point), v(l.direction), v(into));
+    let mut ts: Vec<f64> = Vec::new();
+    for (i, q) in nf.vertices.iter().enumerate() {
+        if q[3] <= 0.0 {
+            continue;
+        }
+        let x = super::line::vertex(*q);
+        let rel = x - p0;
+        let across = rel.dot(&s);
+        if across < r0 || across > r1 {
+            continue;
+        }
+        if plane.dist(arr(x)).abs() > tol {
+            continue;
+        }
+        let _ = (i, w, h);
+        ts.push(rel.dot(&d));
+    }
+    if ts.len() < 5 {
+        return None;
+    }
+    ts.sort_by(|a, b| a.total_cmp(b));
+    // The run around t_mid: from the point nearest to it, outward while the gaps stay small.
+    let start = match ts.binary_search_by(|t| t.total_cmp(&t_mid)) {
+        Ok(i) | Err(i) => i.min(ts.len() - 1),
+    };
+    let (mut lo, mut hi) = (start, start);
+    while lo > 0 && ts[lo] - ts[lo - 1] <= gap {
+        lo -= 1;
+    }
+    while hi + 1 < ts.len() && ts[hi + 1] - ts[hi] <= gap {
+        hi += 1;
+    }
+    Some((ts[lo], ts[hi]))
+}
+
+/// The in-plane unit direction of `plane` perpendicular to `l` pointing toward `toward` (a point
+/// of the face, e.g. its region's centroid).
+pub fn into_face(plane: &Plane, l: &Line, toward: [f64; 3]) -> [f64; 3] {
+    let s = v(l.direction).cross(&v(plane.normal)).normalize();
+    let s = if (v(toward) - v(l.point)).dot(&s) < 0.0 {
+        -s
+    } else {
+        s
+    };
+    arr(s)
+}
+
+/// The accurate variant's ends from the faces' own extent along the line: each face's points
+/// next to the line ([`face_extent`]), 3 to 9 pixels (at least 1.2 to 3.7 cm) from it, beyond
+/// the crease's mixed pixels, holes and rounded normals; the edge runs where both faces are,
+/// the intersection of the two extents, and each end lies half a pixel beyond its last point
+/// (the face ends somewhere in the next pixel). `None` when a face shows no points there.
+#[allow(clippy::too_many_arguments)]
+pub fn extent_ends(
+    nf: &NormalFrame,
+    a: &Region,
+    b: &Region,
+    pa: &crate::plane::fit::FittedPlane,
+    pb: &crate::plane::fit::FittedPlane,
+    l: &Line,
+    t_mid: f64,
+) -> Option<(f64, f64)> {
+    let z = l.at(t_mid)[2].max(0.1);
+    let px = z / nf.k.fx;
+    let r0 = (3.0 * px).max(0.012);
+    let r1 = r0 + (6.0 * px).max(0.025);
+    let gap = (4.0 * px).max(0.015);
+    let mut ext = Vec::with_capacity(2);
+    for (region, fp) in [(a, pa), (b, pb)] {
+        let c = super::crease::centroid(nf, &region.mask)?;
+        let into = into_face(&fp.plane, l, c);
+        let tol = (3.0 * fp.rms_m).max(0.004);
+        ext.push(face_extent(
+            nf,
+            &fp.plane,
+            l,
+            into,
+            tol,
+            (r0, r1),
+            t_mid,
+            gap,
+        )?);
+    }
+    // Where both faces end together (a corner), the mean of the two ends; where one runs on
+    // beyond the other by more than two pixels (a face against the bench), the shorter.
+    let join = |a: f64, b: f64, shorter: f64| {
+        if (a - b).abs() > 2.0 * px {
+            shorter
+        } else {
+            0.5 * (a + b)
+        }
+    };
+    let lo = join(ext[0].0, ext[1].0, ext[0].0.max(ext[1].0));
+    let hi = join(ext[0].1, ext[1].1, ext[0].1.min(ext[1].1));
+    if !(lo < hi) {
+        return None;
+    }
+    // The face ends within the next pixel: where it runs off a silhouette and that pixel blends
+    // the face with the background (a time-of-flight mixed pixel), the blend says how much of
+    // it the face covers (at most 1.5 pixels in all); else half a pixel.
+    let extend = |t: f64, sign: f64| {
+        let m = metres_per_pixel(nf, l, t).unwrap_or(px);
+        match silhouette_extension(nf, l, t, sign) {
+            Some(e) if e > 0.0 => e.min(1.5 * m),
+            _ => 0.5 * m,
+        }
+    };
+    Some((lo - extend(lo, -1.0), hi + extend(hi, 1.0)))
+}
+
 /// Looks past an end of the edge for a third face meeting both planes (a box corner): grows it
 /// from a pixel just beyond the end and, when it is a plane clearly unlike both, returns the
 /// point where the three planes meet (if it is within 2.5 pixels of the walked end).

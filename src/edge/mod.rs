@@ -179,18 +179,28 @@ pub fn find_edge(
         line::quantile(&ts, 1.0 - p.trim),
     );
     let mid = line::quantile(&ts, 0.5);
-    // Walk the line outward from the middle while the observed surface lies on it; where a third
-    // face closes the edge, the corner is where the three fitted planes meet.
-    let mut t_lo = ends::support_end(nf, &al, mid, -1.0, lo).unwrap_or(lo);
-    let mut t_hi = ends::support_end(nf, &al, mid, 1.0, hi).unwrap_or(hi);
-    for (t, sign) in [(&mut t_lo, -1.0), (&mut t_hi, 1.0)] {
-        if let Some(c) = ends::third_plane_corner(nf, a, b, &fa.plane, &fb.plane, &al, *t, sign, p)
+    // The ends: where both faces' own points run along the line ([`ends::extent_ends`]). Where
+    // the walk along the line (the surface lying on it, plus the silhouette's mixed pixel)
+    // agrees with that within two pixels, its finer answer; where it does not (a face against
+    // the bench the line runs on along, holes at the contact), the extent. Where a third face
+    // closes the edge, the corner is where the three fitted planes meet.
+    let extent = ends::extent_ends(nf, a, b, &fa, &fb, &al, mid).unwrap_or((lo, hi));
+    let mut te = [extent.0, extent.1];
+    for (k, sign) in [(0usize, -1.0), (1, 1.0)] {
+        let hint = if k == 0 { lo } else { hi };
+        let walk = ends::support_end(nf, &al, mid, sign, hint)
+            .map(|t| t + sign * ends::silhouette_extension(nf, &al, t, sign).unwrap_or(0.0));
+        let px = ends::metres_per_pixel(nf, &al, te[k]).unwrap_or(0.004);
+        if let Some(wt) = walk.filter(|wt| (wt - te[k]).abs() <= 2.0 * px) {
+            te[k] = wt;
+        }
+        if let Some(c) =
+            ends::third_plane_corner(nf, a, b, &fa.plane, &fb.plane, &al, te[k], sign, p)
         {
-            *t = al.param(c);
-        } else if let Some(ext) = ends::silhouette_extension(nf, &al, *t, sign) {
-            *t += sign * ext;
+            te[k] = al.param(c);
         }
     }
+    let (t_lo, t_hi) = (te[0], te[1]);
     let accurate = line::ordered(&nf.k, al, t_lo, t_hi);
     Ok(EdgeResult {
         planes: [fa, fb],

@@ -125,6 +125,9 @@ pub struct VariantResult {
     /// Errors along the line of the found ends against the reference ends (lower end against
     /// lower end, as the reference segment has no left-to-right order), mm.
     pub along_mm: [f64; 2],
+    /// The same errors signed: positive where the found segment reaches beyond the reference
+    /// end (too long), negative where it stops short, mm.
+    pub along_signed_mm: [f64; 2],
     /// Intersection over union of the found and the reference segment along the line.
     pub overlap: f64,
 }
@@ -168,6 +171,7 @@ pub fn measure(c: &Case, start: [f64; 3], end: [f64; 3]) -> VariantResult {
     VariantResult {
         line_mm: [ds * 1000.0, de * 1000.0],
         along_mm: [(f0 - r0).abs() * 1000.0, (f1 - r1).abs() * 1000.0],
+        along_signed_mm: [(r0 - f0) * 1000.0, (f1 - r1) * 1000.0],
         overlap: if union > 0.0 { inter / union } else { 0.0 },
     }
 }
@@ -280,6 +284,8 @@ pub struct Summary {
     pub along_mm: [f64; 2],
     /// Median overlap with the reference segment.
     pub overlap: f64,
+    /// Median signed end error (positive: too long), mm.
+    pub along_signed_median_mm: f64,
 }
 
 /// Summaries of both variants.
@@ -302,6 +308,7 @@ pub fn summarize(results: &[CaseResult]) -> Vec<Summary> {
             let line: Vec<f64> = vs.iter().flat_map(|v| v.line_mm).collect();
             let along: Vec<f64> = vs.iter().flat_map(|v| v.along_mm).collect();
             let ov: Vec<f64> = vs.iter().map(|v| v.overlap).collect();
+            let signed: Vec<f64> = vs.iter().flat_map(|v| v.along_signed_mm).collect();
             Summary {
                 method: m,
                 cases: results.len(),
@@ -310,6 +317,7 @@ pub fn summarize(results: &[CaseResult]) -> Vec<Summary> {
                 line_mm: median_p90(&line),
                 along_mm: median_p90(&along),
                 overlap: median_p90(&ov)[0],
+                along_signed_median_mm: median_p90(&signed)[0],
             }
         })
         .collect()
@@ -318,12 +326,18 @@ pub fn summarize(results: &[CaseResult]) -> Vec<Summary> {
 /// The summary table, both variants side by side, and the failed cases.
 pub fn table(results: &[CaseResult]) -> String {
     let mut s = format!(
-        "{:<9} {:>7} {:>17} {:>19} {:>19} {:>8}\n",
-        "method", "found", "normal ° med/p90", "line mm med/p90", "ends mm med/p90", "overlap"
+        "{:<9} {:>7} {:>17} {:>19} {:>19} {:>8} {:>12}\n",
+        "method",
+        "found",
+        "normal ° med/p90",
+        "line mm med/p90",
+        "ends mm med/p90",
+        "overlap",
+        "ends signed"
     );
     for m in summarize(results) {
         s += &format!(
-            "{:<9} {:>3}/{:<3} {:>8.2} / {:<6.2} {:>8.2} / {:<8.2} {:>8.2} / {:<8.2} {:>8.3}\n",
+            "{:<9} {:>3}/{:<3} {:>8.2} / {:<6.2} {:>8.2} / {:<8.2} {:>8.2} / {:<8.2} {:>8.3} {:>+12.2}\n",
             format!("{:?}", m.method).to_lowercase(),
             m.found,
             m.cases,
@@ -333,7 +347,8 @@ pub fn table(results: &[CaseResult]) -> String {
             m.line_mm[1],
             m.along_mm[0],
             m.along_mm[1],
-            m.overlap
+            m.overlap,
+            m.along_signed_median_mm
         );
     }
     for r in results.iter().filter(|r| r.error.is_some()) {

@@ -4,3 +4,4 @@ pub mod bench;
 pub mod corners;
 pub mod edges;
 pub mod hand;
+pub mod teach;

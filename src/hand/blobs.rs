@@ -18,11 +18,10 @@ pub(super) fn detect_blob(
     frame: &Frame,
     k: &Intrinsics,
     p: &HandParams,
-    bg: Option<&[u16]>,
+    bg: Option<&crate::background::Background>,
 ) -> Vec<HandDetection> {
     let g = Grid::new(k);
-    let margin = (p.bg_margin_m * 1000.0) as i32;
-    let fg = |i: usize| in_front(frame.depth[i], bg, i, margin);
+    let fg = |i: usize| in_front(frame.depth[i], bg, i);
     let comps = components(&g, &frame.depth, fg);
     let mut cands = Vec::new();
     let mut scratch = vec![false; g.w * g.h];

@@ -17,6 +17,7 @@ pub mod track;
 pub use blobs::{SECOND_HAND_M, SECOND_HAND_PALM_RATIO};
 pub use fingertips::merge_rois;
 
+use crate::background::Background;
 use crate::frame::{Frame, Intrinsics};
 use gesture::Gesture;
 use palm::Circle;
@@ -56,8 +57,6 @@ pub struct HandParams {
     pub finger_radius_m: f64,
     /// Frames a gesture must repeat before it is published.
     pub debounce: usize,
-    /// With a background depth: how far in front of it a pixel must be to be foreground, m.
-    pub bg_margin_m: f64,
 }
 
 impl HandParams {
@@ -71,10 +70,10 @@ impl HandParams {
     }
 }
 
-/// Pixel `i` of depth `d` (mm) is valid and, with a background, at least `margin` mm in front of
-/// it (a pixel the background has no depth for counts as in front).
-fn in_front(d: u16, bg: Option<&[u16]>, i: usize, margin: i32) -> bool {
-    d > 0 && bg.is_none_or(|b| b[i] == 0 || (d as i32) < b[i] as i32 - margin)
+/// Pixel `i` of depth `d` (mm) is valid and, with a background, in front of it by more than the
+/// background's own margin there (a pixel the background has no depth for counts as in front).
+fn in_front(d: u16, bg: Option<&Background>, i: usize) -> bool {
+    d > 0 && bg.is_none_or(|b| b.in_front(i, d))
 }
 
 impl Default for HandParams {
@@ -92,7 +91,6 @@ impl Default for HandParams {
             roi_frac: 1.5,
             finger_radius_m: 0.008,
             debounce: gesture::DEBOUNCE_FRAMES,
-            bg_margin_m: 0.015,
         }
     }
 }
@@ -163,9 +161,9 @@ pub fn detect_bg(
     frame: &Frame,
     k: &Intrinsics,
     p: &HandParams,
-    bg: Option<&[u16]>,
+    bg: Option<&Background>,
 ) -> Vec<HandDetection> {
-    let bg = bg.filter(|b| b.len() == k.len());
+    let bg = bg.filter(|b| b.intrinsics().len() == k.len());
     if frame.depth.len() != k.len() {
         return Vec::new();
     }

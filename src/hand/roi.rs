@@ -25,7 +25,7 @@ pub(super) fn detect_at_joint(
     side: HandSource,
     hand: &str,
     arm: [&str; 2],
-    bg: Option<&[u16]>,
+    bg: Option<&crate::background::Background>,
 ) -> Option<HandDetection> {
     let (hp, hz) = joint_px(b, hand, k)?;
     let (w, h) = (k.width as i64, k.height as i64);
@@ -58,10 +58,9 @@ pub(super) fn detect_at_joint(
         w: ((hu + half).min(w - 1) - (hu - half).max(0) + 1) as usize,
         h: ((hv + half).min(h - 1) - (hv - half).max(0) + 1) as usize,
     };
-    let margin = (p.bg_margin_m * 1000.0) as i32;
     let back = p.band_back(bg.is_some());
     let band = |i: usize, d: u16| {
-        in_front(d, bg, i, margin) && {
+        in_front(d, bg, i) && {
             let z = d as f64 / 1000.0;
             z >= zh - p.band_front_m && z <= zh + back
         }

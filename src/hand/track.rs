@@ -27,13 +27,13 @@ pub struct FrameHands {
 pub struct HandTracker {
     k: Intrinsics,
     p: HandParams,
-    bg: Option<Vec<u16>>,
+    bg: Option<crate::background::Background>,
     deb: [(&'static str, Debouncer); 4],
 }
 
 impl HandTracker {
-    /// `bg`: the background depth (mm) the hands stand in front of, when known.
-    pub fn new(k: Intrinsics, p: HandParams, bg: Option<Vec<u16>>) -> Self {
+    /// `bg`: the background the hands stand in front of, when known.
+    pub fn new(k: Intrinsics, p: HandParams, bg: Option<crate::background::Background>) -> Self {
         let d = || Debouncer::new(p.debounce);
         HandTracker {
             k,
@@ -50,7 +50,7 @@ impl HandTracker {
 
     /// Detects the hands of `f` and advances each hand's debouncer.
     pub fn push(&mut self, f: &Frame) -> FrameHands {
-        let dets = detect_bg(f, &self.k, &self.p, self.bg.as_deref());
+        let dets = detect_bg(f, &self.k, &self.p, self.bg.as_ref());
         let mut blobs = 0;
         let hands = dets
             .into_iter()

@@ -51,6 +51,14 @@ impl Scene {
             path: path.into(),
             msg: e.to_string(),
         })?;
+        let mut s = Scene::from_config(cfg, path)?;
+        s.source_toml = text.to_string();
+        Ok(s)
+    }
+
+    /// Checks and builds a scene from its configuration; `path` names it in errors.
+    pub fn from_config(cfg: SceneConfig, path: &Path) -> Result<Scene, SceneError> {
+        let text = toml::to_string(&cfg).unwrap_or_default();
         let invalid = |msg: String| SceneError::Invalid {
             path: path.into(),
             msg,
@@ -175,18 +183,50 @@ impl Scene {
                     );
                     creases_w.push((crease_a - x, crease_a + x));
                 }
-                ObjectConfig::Table { height, .. } => {
+                ObjectConfig::Table {
+                    height,
+                    name,
+                    size: None,
+                    ..
+                } => {
+                    let n = rot * DVec3::Z;
+                    let p = to_cam(DVec3::new(0.0, 0.0, *height));
                     statics.push(Prim {
-                        shape: Shape::Plane {
-                            n: rot * DVec3::Z,
-                            d: 0.0,
-                        },
+                        shape: Shape::Plane { n, d: -n.dot(p) },
                         material: mat,
                         kind,
                     });
-                    let n = rot * DVec3::Z;
-                    let p = to_cam(DVec3::new(0.0, 0.0, *height));
-                    statics.last_mut().expect("pushed").shape = Shape::Plane { n, d: -n.dot(p) };
+                    // The top as a face for teaching a face–table edge: a 20 m square.
+                    let c = |x: f64, y: f64| DVec3::new(x, y, *height);
+                    faces.insert(
+                        format!("{name}.top"),
+                        Face {
+                            corners: [
+                                c(-10.0, -10.0),
+                                c(10.0, -10.0),
+                                c(10.0, 10.0),
+                                c(-10.0, 10.0),
+                            ],
+                            normal: DVec3::Z,
+                        },
+                    );
+                }
+                ObjectConfig::Table {
+                    height,
+                    name,
+                    size: Some(sz),
+                    position,
+                    yaw_deg,
+                    ..
+                } => {
+                    // A solid bench from the floor to its top.
+                    let r = yaw(*yaw_deg);
+                    let h = DVec3::new(sz[0] * 0.5, sz[1] * 0.5, *height * 0.5);
+                    let c = DVec3::new(position[0], position[1], *height * 0.5);
+                    boxes.push((c, r, h));
+                    for (fname, f) in box_faces(c, r, h) {
+                        faces.insert(format!("{name}.{fname}"), f);
+                    }
                 }
                 ObjectConfig::Wall { y, .. } => {
                     let n = rot * DVec3::NEG_Y;
@@ -234,7 +274,7 @@ impl Scene {
         let seed = cfg.seed;
         Ok(Scene {
             cfg,
-            source_toml: text.to_string(),
+            source_toml: text,
             intrinsics,
             path: path.into(),
             rot,

@@ -1,6 +1,6 @@
 //! The scene file (`scenes/*.toml`): camera, sensor noise, materials, objects, operator timeline.
 
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
 fn d_fps() -> f64 {
@@ -11,7 +11,7 @@ fn d_one() -> f64 {
 }
 
 /// A whole scene file. World frame: z up, metres; the camera looks at the workpiece from the front.
-#[derive(Clone, Debug, Deserialize)]
+#[derive(Clone, Debug, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct SceneConfig {
     pub name: String,
@@ -36,7 +36,7 @@ pub struct SceneConfig {
 }
 
 /// Camera placement in the world; intrinsics default to the Kinect v2's.
-#[derive(Clone, Debug, Deserialize)]
+#[derive(Clone, Debug, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct CameraConfig {
     pub position: [f64; 3],
@@ -52,7 +52,7 @@ fn d_range() -> [f64; 2] {
 }
 
 /// Sensor noise common to every material.
-#[derive(Clone, Debug, Deserialize)]
+#[derive(Clone, Debug, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct NoiseConfig {
     /// Scale on the axial σ model (1 = Fankhauser et al. 2015).
@@ -73,6 +73,65 @@ pub struct NoiseConfig {
     /// Turns all noise off (exact geometry), for tests of the geometry itself.
     #[serde(default)]
     pub disabled: bool,
+    /// How the sensor forms depth at silhouettes and contacts (see [`SensorModel`]).
+    #[serde(default)]
+    pub model: SensorModel,
+    /// Tracking drops per joint per second (the joint turns `inferred` or `not_tracked`).
+    #[serde(default)]
+    pub joint_drop_rate: f64,
+    /// Length of one tracking drop, seconds.
+    #[serde(default = "d_drop_s")]
+    pub joint_drop_s: f64,
+    /// With [`SensorModel::ContactHoles`], how far from a face–table contact pixels are lost, m.
+    #[serde(default = "d_hole")]
+    pub contact_hole_m: f64,
+}
+fn d_drop_s() -> f64 {
+    0.3
+}
+fn d_hole() -> f64 {
+    0.015
+}
+
+/// How the simulated sensor forms depth where surfaces meet or overlap; the sources of each
+/// model are in `scene::sensor`'s module doc.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Deserialize, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SensorModel {
+    /// Time of flight (Kinect v2): a pixel straddling a silhouette reports the blend of the
+    /// surfaces it sees, weighted by the share of its footprint each covers.
+    #[default]
+    Footprint,
+    /// Time of flight with flying pixels at a uniformly random depth between the two surfaces.
+    RandomFlying,
+    /// Time of flight after an edge-aware filter (libfreenect2's): flying pixels removed.
+    FlyingRemoved,
+    /// Time of flight with holes where a face meets the table (no return near the contact).
+    ContactHoles,
+    /// Structured light (Kinect v1 class): disparity noise and 1/8-pixel disparity
+    /// quantisation, projector shadows beside silhouettes instead of mixed pixels, no multipath.
+    StructuredLight,
+}
+
+impl SensorModel {
+    pub const ALL: [SensorModel; 5] = [
+        SensorModel::Footprint,
+        SensorModel::RandomFlying,
+        SensorModel::FlyingRemoved,
+        SensorModel::ContactHoles,
+        SensorModel::StructuredLight,
+    ];
+
+    /// Lower-case name as in scene files.
+    pub fn name(self) -> &'static str {
+        match self {
+            SensorModel::Footprint => "footprint",
+            SensorModel::RandomFlying => "random_flying",
+            SensorModel::FlyingRemoved => "flying_removed",
+            SensorModel::ContactHoles => "contact_holes",
+            SensorModel::StructuredLight => "structured_light",
+        }
+    }
 }
 fn d_lat() -> f64 {
     0.5
@@ -96,12 +155,16 @@ impl Default for NoiseConfig {
             flying_jump_m: d_jump(),
             hand_jitter_m: d_jit(),
             disabled: false,
+            model: SensorModel::Footprint,
+            joint_drop_rate: 0.0,
+            joint_drop_s: d_drop_s(),
+            contact_hole_m: d_hole(),
         }
     }
 }
 
 /// How a surface answers the time-of-flight sensor.
-#[derive(Clone, Debug, Deserialize)]
+#[derive(Clone, Debug, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct Material {
     /// Multiplier on the axial σ model.
@@ -156,7 +219,7 @@ impl Material {
 }
 
 /// One static object.
-#[derive(Clone, Debug, Deserialize)]
+#[derive(Clone, Debug, Deserialize, Serialize)]
 #[serde(deny_unknown_fields, tag = "kind", rename_all = "snake_case")]
 pub enum ObjectConfig {
     /// A carton: `size` (x, y, z) metres, resting at `position` (centre of its bottom face), yawed.
@@ -181,11 +244,18 @@ pub enum ObjectConfig {
         yaw_deg: f64,
         material: String,
     },
-    /// The horizontal table top at `height`, infinite.
+    /// A horizontal table top at `height`: infinite, or with `size` (x, y metres) a solid bench
+    /// from the floor up, centred at `position` (world x, y), yawed by `yaw_deg`.
     Table {
         name: String,
         height: f64,
         material: String,
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        size: Option<[f64; 2]>,
+        #[serde(default)]
+        position: [f64; 2],
+        #[serde(default)]
+        yaw_deg: f64,
     },
     /// A vertical wall at world y = `y`, facing −y, infinite.
     Wall {
@@ -215,7 +285,7 @@ impl ObjectConfig {
 }
 
 /// The operator standing behind the workpiece, facing the camera.
-#[derive(Clone, Debug, Deserialize)]
+#[derive(Clone, Debug, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct OperatorConfig {
     /// World (x, y) of the feet.
@@ -226,7 +296,31 @@ pub struct OperatorConfig {
     /// Body height, metres.
     #[serde(default = "d_height")]
     pub height: f64,
+    /// Hand length (wrist crease to the middle fingertip), metres.
+    #[serde(default = "d_hand_length")]
+    pub hand_length: f64,
+    /// Palm width across the knuckles, metres.
+    #[serde(default = "d_palm_width")]
+    pub palm_width: f64,
+    /// Index finger radius at its base, metres.
+    #[serde(default = "d_finger_radius")]
+    pub finger_radius: f64,
+    /// Upper arm and forearm lengths relative to the height's usual proportions.
+    #[serde(default = "d_one")]
+    pub arm_scale: f64,
+    /// Torso and limb girth relative to the model's.
+    #[serde(default = "d_one")]
+    pub girth: f64,
     pub keys: Vec<Keyframe>,
+}
+fn d_hand_length() -> f64 {
+    super::operator::HAND_LENGTH_M
+}
+fn d_palm_width() -> f64 {
+    super::operator::PALM_WIDTH_M
+}
+fn d_finger_radius() -> f64 {
+    super::operator::FINGER_RADIUS_M
 }
 fn d_face() -> f64 {
     -90.0
@@ -237,7 +331,7 @@ fn d_height() -> f64 {
 
 /// A timeline keyframe: where each hand is and what it shows from time `t` on. Positions
 /// interpolate linearly to the next key; the gesture changes at the key.
-#[derive(Clone, Debug, Deserialize)]
+#[derive(Clone, Debug, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct Keyframe {
     pub t: f64,
@@ -249,7 +343,7 @@ pub struct Keyframe {
 }
 
 /// One hand at a keyframe.
-#[derive(Clone, Debug, Deserialize)]
+#[derive(Clone, Debug, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct HandKey {
     /// `fist`, `point`, `pistol`, `rock` or `open`.
@@ -347,6 +441,9 @@ impl SceneConfig {
         num("noise.flying_prob", n.flying_prob, 0.0, 1.0)?;
         num("noise.flying_jump_m", n.flying_jump_m, 1e-4, 10.0)?;
         num("noise.hand_jitter_m", n.hand_jitter_m, 0.0, 1.0)?;
+        num("noise.joint_drop_rate", n.joint_drop_rate, 0.0, 10.0)?;
+        num("noise.joint_drop_s", n.joint_drop_s, 0.01, 60.0)?;
+        num("noise.contact_hole_m", n.contact_hole_m, 0.0, 0.2)?;
         for (name, m) in &self.materials {
             let k = |f: &str| format!("materials.{name}.{f}");
             num(&k("noise_scale"), m.noise_scale, 0.0, 100.0)?;
@@ -399,6 +496,11 @@ impl SceneConfig {
             num("operator.position.y", op.position[1], -WORLD_M, WORLD_M)?;
             num("operator.facing_deg", op.facing_deg, -3600.0, 3600.0)?;
             num("operator.height", op.height, 0.5, 2.5)?;
+            num("operator.hand_length", op.hand_length, 0.10, 0.30)?;
+            num("operator.palm_width", op.palm_width, 0.04, 0.15)?;
+            num("operator.finger_radius", op.finger_radius, 0.003, 0.02)?;
+            num("operator.arm_scale", op.arm_scale, 0.7, 1.4)?;
+            num("operator.girth", op.girth, 0.5, 2.0)?;
             if op.keys.len() > crate::limits::MAX_FRAMES {
                 return Err(format!(
                     "operator.keys: {} keyframes is too many",

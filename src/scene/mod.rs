@@ -5,9 +5,11 @@ pub mod config;
 pub mod geom;
 pub mod noise;
 pub mod operator;
+pub mod random;
 mod raycast;
 pub mod record;
 pub mod render;
+pub mod sensor;
 mod skeleton;
 mod truth;
 

@@ -28,8 +28,41 @@ impl Side {
     }
 }
 
+/// A hand's size relative to the model's adult hand (19 cm long, 8.4 cm palm width, 9 mm index
+/// finger radius): lengths along the fingers, widths across the palm, finger radii.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct HandDims {
+    pub length: f64,
+    pub width: f64,
+    pub radius: f64,
+}
+
+impl HandDims {
+    /// The model's own hand.
+    pub const DEFAULT: HandDims = HandDims {
+        length: 1.0,
+        width: 1.0,
+        radius: 1.0,
+    };
+
+    /// From measurements in metres: hand length (wrist crease to the middle fingertip), palm
+    /// width and index finger radius.
+    pub fn from_metres(hand_length: f64, palm_width: f64, finger_radius: f64) -> HandDims {
+        HandDims {
+            length: hand_length / HAND_LENGTH_M,
+            width: palm_width / PALM_WIDTH_M,
+            radius: finger_radius / FINGER_RADIUS_M,
+        }
+    }
+}
+
+/// The model hand's length, palm width and index finger radius, metres.
+pub const HAND_LENGTH_M: f64 = 0.19;
+pub const PALM_WIDTH_M: f64 = 0.084;
+pub const FINGER_RADIUS_M: f64 = 0.009;
+
 /// A hand's pose: palm centre, finger direction `f`, palm normal `n` (out of the palm), thumb
-/// side `s`, and gesture. World frame.
+/// side `s`, gesture and size. World frame.
 #[derive(Clone, Copy, Debug)]
 pub struct HandPose {
     pub side: Side,
@@ -38,6 +71,7 @@ pub struct HandPose {
     pub n: DVec3,
     pub s: DVec3,
     pub gesture: Gesture,
+    pub dims: HandDims,
 }
 
 /// A built hand: its shapes and key points, world frame.
@@ -78,11 +112,16 @@ const PALM_SEMI: [f64; 3] = [0.050, 0.042, 0.014];
 pub fn build_hand(p: &HandPose) -> HandModel {
     let ext = p.gesture.extended();
     let open = p.gesture == Gesture::Open;
+    let (ls, ws, rs) = (p.dims.length, p.dims.width, p.dims.radius);
+    let len = |k: usize, j: usize| LEN[k][j] * ls;
+    let rad = |k: usize, j: usize| RAD[k][j] * rs;
+    let base_s = |k: usize| BASE_S[k] * ws;
+    let semi = [PALM_SEMI[0] * ls, PALM_SEMI[1] * ws, PALM_SEMI[2] * rs];
     let mut shapes = Vec::with_capacity(16);
     shapes.push(Shape::Ellipsoid {
         c: p.palm,
         r: DMat3::from_cols(p.f, p.s, p.n),
-        s: DVec3::from(PALM_SEMI),
+        s: DVec3::from(semi),
     });
     let mut tips = [DVec3::ZERO; 5];
     let mut tip_len = [0.0f64; 5];
@@ -98,17 +137,17 @@ pub fn build_hand(p: &HandPose) -> HandModel {
         } else {
             [1.45, 1.65, 1.0]
         };
-        let mut pos = p.palm + p.f * 0.040 + p.s * BASE_S[k];
+        let mut pos = p.palm + p.f * (0.040 * ls) + p.s * base_s(k);
         let mut phi = 0.0;
         let mut last_dir = d0;
         for j in 0..3 {
             phi += joints[j];
             let dir = d0 * phi.cos() + p.n * phi.sin();
-            let end = pos + dir * LEN[k][j];
+            let end = pos + dir * len(k, j);
             shapes.push(Shape::Capsule {
                 a: pos,
                 b: end,
-                r: RAD[k][j],
+                r: rad(k, j),
             });
             pos = end;
             last_dir = dir;
@@ -118,7 +157,7 @@ pub fn build_hand(p: &HandPose) -> HandModel {
         tip_len[k] = (tips[k] - p.palm).dot(p.f);
     }
     // Thumb: two phalanges from the palm's thumb side.
-    let tb = p.palm - p.f * 0.020 + p.s * BASE_S[0];
+    let tb = p.palm - p.f * (0.020 * ls) + p.s * base_s(0);
     let dirs = if ext[0] {
         let d = if p.gesture == Gesture::Pistol {
             p.f * 0.25 + p.s * 0.97
@@ -135,23 +174,23 @@ pub fn build_hand(p: &HandPose) -> HandModel {
     };
     let mut pos = tb;
     for j in 0..2 {
-        let end = pos + dirs[j] * LEN[0][j];
+        let end = pos + dirs[j] * len(0, j);
         shapes.push(Shape::Capsule {
             a: pos,
             b: end,
-            r: RAD[0][j],
+            r: rad(0, j),
         });
         pos = end;
     }
     tips[0] = pos;
-    let knuckles = p.palm + p.f * (PALM_SEMI[0] + 0.012);
+    let knuckles = p.palm + p.f * (semi[0] + 0.012 * rs);
     let (tip, tip_radius) = if ext[1] {
-        (tips[1], RAD[1][2])
+        (tips[1], rad(1, 2))
     } else if let Some(k) = (0..5)
         .filter(|&k| ext[k])
         .max_by(|&a, &b| tip_len[a].total_cmp(&tip_len[b]))
     {
-        (tips[k], RAD[k][if k == 0 { 1 } else { 2 }])
+        (tips[k], rad(k, if k == 0 { 1 } else { 2 }))
     } else {
         (knuckles, 0.0)
     };
@@ -162,8 +201,8 @@ pub fn build_hand(p: &HandPose) -> HandModel {
         tip_radius,
         thumb_tip: tips[0],
         hand_tip,
-        wrist: p.palm - p.f * 0.055,
-        hand_joint: p.palm - p.f * 0.01,
+        wrist: p.palm - p.f * (0.055 * ls),
+        hand_joint: p.palm - p.f * (0.01 * ls),
     }
 }
 
@@ -187,6 +226,11 @@ struct Body {
     up: DVec3,
     k: f64,
     base: DVec3,
+    /// Upper arm and forearm lengths relative to the body's proportions.
+    arm: f64,
+    /// Torso and limb girth relative to the model's.
+    girth: f64,
+    hand: HandDims,
 }
 
 impl Body {
@@ -200,6 +244,9 @@ impl Body {
             up,
             k: cfg.height / 1.78,
             base: DVec3::new(cfg.position[0], cfg.position[1], 0.0),
+            arm: cfg.arm_scale,
+            girth: cfg.girth,
+            hand: HandDims::from_metres(cfg.hand_length, cfg.palm_width, cfg.finger_radius),
         }
     }
     fn moved(&self, pos: Option<[f64; 2]>) -> Body {
@@ -279,7 +326,7 @@ fn key_pose(
         (Some(p), None) => DVec3::from(p),
         (None, Some(target)) => {
             let target = DVec3::from(target) - f * key.standoff;
-            let mut palm = target - f * 0.13;
+            let mut palm = target - f * (0.13 * body.hand.length);
             for _ in 0..3 {
                 let (n, s) = hand_frame(side, f, palm, cam, roll);
                 let m = build_hand(&HandPose {
@@ -289,6 +336,7 @@ fn key_pose(
                     n,
                     s,
                     gesture,
+                    dims: body.hand,
                 });
                 palm += target - m.tip;
             }
@@ -358,11 +406,12 @@ pub fn pose(cfg: &OperatorConfig, t: f64, cam: DVec3) -> OperatorPose {
     // Torso, shoulders, neck, head.
     let b = &body;
     let k = b.k;
+    let g = b.girth;
     for x in [-0.06, 0.06] {
         shapes.push(Shape::Capsule {
-            a: b.at(x, 0.0, 1.02),
-            b: b.at(x, 0.0, 1.36),
-            r: 0.12 * k,
+            a: b.at(x * g, 0.0, 1.02),
+            b: b.at(x * g, 0.0, 1.36),
+            r: 0.12 * k * g,
         });
     }
     shapes.push(Shape::Capsule {
@@ -384,12 +433,12 @@ pub fn pose(cfg: &OperatorConfig, t: f64, cam: DVec3) -> OperatorPose {
         shapes.push(Shape::Capsule {
             a: b.at(x, 0.0, 0.95),
             b: b.at(x, 0.0, 0.52),
-            r: 0.075 * k,
+            r: 0.075 * k * g,
         });
         shapes.push(Shape::Capsule {
             a: b.at(x, 0.0, 0.52),
             b: b.at(x, 0.0, 0.09),
-            r: 0.055 * k,
+            r: 0.055 * k * g,
         });
     }
     let mut joints: Vec<(&'static str, DVec3)> = vec![
@@ -425,7 +474,7 @@ pub fn pose(cfg: &OperatorConfig, t: f64, cam: DVec3) -> OperatorPose {
         let (n, s) = hand_frame(side, f, palm, cam, roll);
         let sh = b.shoulder(side);
         let side_sign = if side == Side::Right { 1.0 } else { -1.0 };
-        let wrist = palm - f * 0.055;
+        let wrist = palm - f * (0.055 * b.hand.length);
         // Elbow bend: behind the hand's pointing direction (a natural wrist, the forearm roughly
         // along the hand), except for a hanging arm, whose elbow points down and out.
         let pole = if f.dot(b.up) < -0.7 {
@@ -433,7 +482,7 @@ pub fn pose(cfg: &OperatorConfig, t: f64, cam: DVec3) -> OperatorPose {
         } else {
             -f - b.up * 0.5 + b.right * side_sign * 0.3
         };
-        let (elbow, wrist2, short) = two_bone(sh, wrist, 0.30 * k, 0.27 * k, pole);
+        let (elbow, wrist2, short) = two_bone(sh, wrist, 0.30 * k * b.arm, 0.27 * k * b.arm, pole);
         shortfall = shortfall.max(short);
         palm += wrist2 - wrist;
         let hp = HandPose {
@@ -443,17 +492,18 @@ pub fn pose(cfg: &OperatorConfig, t: f64, cam: DVec3) -> OperatorPose {
             n,
             s,
             gesture: ka.gesture,
+            dims: b.hand,
         };
         let hm = build_hand(&hp);
         shapes.push(Shape::Capsule {
             a: sh,
             b: elbow,
-            r: 0.045 * k,
+            r: 0.045 * k * g,
         });
         shapes.push(Shape::Capsule {
             a: elbow,
             b: hm.wrist,
-            r: 0.035 * k,
+            r: 0.035 * k * g,
         });
         let start = shapes.len();
         shapes.extend(hm.shapes.iter().cloned());

@@ -2,9 +2,11 @@
 //! noise per pixel, and the 3×3 sub-ray footprint of a mixed pixel at a silhouette.
 
 use super::config::Material;
+use super::config::SensorModel;
 use super::geom::Shape;
 use super::noise;
 use super::render::{HitKind, Prim};
+use super::sensor::{self, seg_dist};
 use crate::frame::Intrinsics;
 use crate::rng::Rng;
 use glam::DVec3;
@@ -66,6 +68,7 @@ pub(super) struct PixelCtx<'a> {
     pub(super) skin: &'a Material,
     pub(super) creases: &'a [(DVec3, DVec3)],
     pub(super) axial_scale: f64,
+    pub(super) model: SensorModel,
     pub(super) key: u64,
 }
 
@@ -196,6 +199,11 @@ impl PixelCtx<'_> {
             if r.uniform() < noise::dropout_prob(mat, theta, cos) {
                 continue;
             }
+            if !sensor::is_tof(self.model) {
+                // Structured light: disparity noise and quantisation, no multipath.
+                dm[li] = sensor::structured_light(z, &mut r);
+                continue;
+            }
             let mut mm = z * 1000.0
                 + noise::axial_sigma_mm(z, theta) * self.axial_scale * mat.noise_scale * r.normal();
             if matches!(kind, HitKind::Object(_))
@@ -216,10 +224,4 @@ impl PixelCtx<'_> {
             dm[li] = mm / 1000.0;
         }
     }
-}
-
-fn seg_dist(p: DVec3, a: DVec3, b: DVec3) -> f64 {
-    let ab = b - a;
-    let t = ((p - a).dot(ab) / ab.length_squared()).clamp(0.0, 1.0);
-    (p - (a + ab * t)).length()
 }

@@ -57,6 +57,11 @@ pub fn render_to(
         });
     }
     let mut w = SessionWriter::create(out, "kinect-v2 (simulated)", scene.intrinsics)?;
+    // The scene itself, so the session can be rendered again.
+    io::write_atomic(
+        &w.staging_dir().join("scene.toml"),
+        scene.source_toml.as_bytes(),
+    )?;
     let mut truth = scene.truth_header();
     let k = scene.intrinsics;
     if opts.preview {

@@ -1,7 +1,7 @@
 //! A renderable scene and its frame loop: the static shapes, the operator posed at the frame's time,
 //! ray cast in bands with sensor noise and mixed pixels, then the skeleton and the truth.
 
-use super::config::{Material, SceneConfig};
+use super::config::{Material, SceneConfig, SensorModel};
 use super::geom::Shape;
 use super::operator::{self, Side};
 use super::raycast::{screen_rect, PixelCtx};
@@ -177,6 +177,7 @@ impl Scene {
             skin: &skin,
             creases: &self.creases,
             axial_scale: self.cfg.noise.axial_scale,
+            model: self.cfg.noise.model,
             key: crate::rng::hash(&[self.seed, i as u64]),
         };
         // Ray cast and per-pixel noise in bands of rows, one band per core.
@@ -204,9 +205,11 @@ impl Scene {
             }
         });
         // Flying (mixed) pixels: a pixel on a depth discontinuity sees both surfaces and reports
-        // their blend, weighted by how much of its footprint each covers (3×3 sub-rays).
+        // their blend, weighted by how much of its footprint each covers (3×3 sub-rays), or a
+        // random depth between them, by the sensor model.
         let nc = &self.cfg.noise;
-        if noise_on && nc.flying_prob > 0.0 {
+        let model = nc.model;
+        if noise_on && nc.flying_prob > 0.0 && super::sensor::is_tof(model) {
             let jump = nc.flying_jump_m as f32;
             let src = depth_m.clone();
             let (src, clean) = (&src, &clean_m);
@@ -226,16 +229,34 @@ impl Scene {
                                 if z == 0.0 || src[idx] == 0.0 {
                                     continue;
                                 }
-                                let edge = [idx - 1, idx + 1, idx - w, idx + w]
+                                let nbs = [idx - 1, idx + 1, idx - w, idx + w];
+                                let edge = nbs
                                     .iter()
                                     .any(|&nb| clean[nb] > 0.0 && (clean[nb] - z).abs() > jump);
-                                if !edge
-                                    || Rng::keyed(ctx.key, idx as u64, 3).uniform()
-                                        >= nc.flying_prob
-                                {
+                                let mut rng = Rng::keyed(ctx.key, idx as u64, 3);
+                                if !edge || rng.uniform() >= nc.flying_prob {
                                     continue;
                                 }
-                                if let Some(zc) = ctx.footprint_depth(u, v) {
+                                let blended = if model == SensorModel::RandomFlying {
+                                    let far = nbs
+                                        .iter()
+                                        .map(|&nb| clean[nb])
+                                        .filter(|&c| c > 0.0)
+                                        .fold(z, f32::max);
+                                    let near = nbs
+                                        .iter()
+                                        .map(|&nb| clean[nb])
+                                        .filter(|&c| c > 0.0)
+                                        .fold(z, f32::min);
+                                    Some(super::sensor::random_flying(
+                                        near as f64,
+                                        far as f64,
+                                        &mut rng,
+                                    ))
+                                } else {
+                                    ctx.footprint_depth(u, v)
+                                };
+                                if let Some(zc) = blended {
                                     // Keep the pixel's own noise on the blended depth.
                                     row[u] = src[idx] + (zc - z as f64);
                                 }
@@ -244,6 +265,23 @@ impl Scene {
                     });
                 }
             });
+        }
+        if noise_on {
+            match model {
+                SensorModel::FlyingRemoved => super::sensor::edge_aware_filter(&mut depth_m, w, h),
+                SensorModel::ContactHoles => super::sensor::contact_holes(
+                    &mut depth_m,
+                    &clean_m,
+                    &k,
+                    &self.creases,
+                    nc.contact_hole_m,
+                    ctx.key,
+                ),
+                SensorModel::StructuredLight => {
+                    super::sensor::projector_shadows(&mut depth_m, &clean_m, &k)
+                }
+                SensorModel::Footprint | SensorModel::RandomFlying => {}
+            }
         }
         let [zmin, zmax] = self.cfg.camera.range_m;
         let depth: Vec<u16> = depth_m
@@ -308,5 +346,19 @@ impl Scene {
                 s,
             },
         }
+    }
+}
+
+impl Scene {
+    /// How far the operator's arms fall short of the timeline's hand targets, metres (the
+    /// largest over every keyframe; 0 when every target is reachable).
+    pub fn max_reach_shortfall(&self) -> f64 {
+        let Some(op) = &self.cfg.operator else {
+            return 0.0;
+        };
+        op.keys
+            .iter()
+            .map(|k| operator::pose(op, k.t, self.cam).reach_shortfall)
+            .fold(0.0, f64::max)
     }
 }

@@ -2,7 +2,6 @@
 //! tracking jitter, `inferred` below the table top (hidden by it), `not_tracked` out of view;
 //! and each hand's truth with whether its fingertip is visible.
 
-use super::config::ObjectConfig;
 use super::operator::OperatorPose;
 use super::render::{HitKind, Scene};
 use crate::frame::{Body, Joint, TrackingState};
@@ -27,10 +26,6 @@ impl Scene {
         let zmin = self.cfg.camera.range_m[0];
         let mut bodies = Vec::new();
         let mut hands = Vec::new();
-        let table_h = self.cfg.objects.iter().find_map(|o| match o {
-            ObjectConfig::Table { height, .. } => Some(*height),
-            _ => None,
-        });
         let mut joints = BTreeMap::new();
         for (ji, (name, pw)) in op.joints.iter().enumerate() {
             let pc = self.to_camera(*pw);
@@ -42,18 +37,36 @@ impl Scene {
                 0.0
             };
             let jit = smooth_jitter(self.seed, ji as u64, t, i as u64) * sigma;
-            let p = pc + jit;
+            let mut p = pc + jit;
+            let drop = if noise_on {
+                tracking_drop(self.seed, ji as u64, t, nc.joint_drop_rate, nc.joint_drop_s)
+            } else {
+                None
+            };
+            if drop == Some(TrackingState::Inferred) {
+                // An inferred joint is the tracker's guess: centimetres further off.
+                p += smooth_jitter(self.seed, ji as u64 + 100, t, i as u64) * 0.04;
+            }
             let state = match k.project(p.to_array()) {
                 Some([pu, pv])
                     if pu >= 0.0 && pv >= 0.0 && pu < w as f64 && pv < h as f64 && p.z > zmin =>
                 {
-                    if table_h.is_some_and(|th| pw.z < th - 0.02) {
+                    // Hidden behind a static object (the table, the workpiece): the tracker
+                    // only guesses it.
+                    let idx = pv as usize * w + pu as usize;
+                    let hidden = matches!(self.hit[idx].1, HitKind::Object(_))
+                        && self.zbuf[idx] < pc.z - 0.05;
+                    if hidden {
                         TrackingState::Inferred
                     } else {
                         TrackingState::Tracked
                     }
                 }
                 _ => TrackingState::NotTracked,
+            };
+            let state = match (state, drop) {
+                (TrackingState::Tracked, Some(d)) => d,
+                (s, _) => s,
             };
             joints.insert(
                 name.to_string(),
@@ -76,6 +89,25 @@ impl Scene {
         }
         (bodies, hands)
     }
+}
+
+/// A tracking drop of joint `joint` at time `t`: time is cut into slots of `len` seconds, and a
+/// slot drops with probability `rate · len` (at most 0.9), to `inferred` or, one time in three,
+/// `not_tracked`. Stateless in time, like the jitter.
+fn tracking_drop(seed: u64, joint: u64, t: f64, rate: f64, len: f64) -> Option<TrackingState> {
+    if rate <= 0.0 || len <= 0.0 {
+        return None;
+    }
+    let slot = (t / len).floor().max(0.0) as u64;
+    let mut r = Rng::new(&[seed, joint, slot, 11]);
+    if r.uniform() >= (rate * len).min(0.9) {
+        return None;
+    }
+    Some(if r.uniform() < 1.0 / 3.0 {
+        TrackingState::NotTracked
+    } else {
+        TrackingState::Inferred
+    })
 }
 
 pub(super) fn round_mm(p: DVec3) -> [f64; 3] {

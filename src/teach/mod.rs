@@ -1,9 +1,11 @@
 //! The teach-in application: safety gate, gesture menu, "Teach points" (two planes → edge →
 //! path) and "Move robot" (hand displacement → tool velocity), driven frame by frame.
 
+pub mod hands;
 pub mod jog;
 pub mod output;
 pub mod run;
+pub mod seed;
 
 use crate::frame::{Body, Frame, TrackingState};
 use crate::hand::gesture::{Debouncer, Gesture};
@@ -81,12 +83,12 @@ pub const INFERRED_GRACE_FRAMES: usize = 10;
 /// What the state machine asks its driver to do.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Action {
-    /// Save a plane at the last pointing: the fingertip pixel and 3D point, and the surface pixel
-    /// the palm → fingertip ray meets (the driver picks the seed).
+    /// Save a plane at the last pointing: the fingertip pixel and 3D point, and where the
+    /// pointing ray comes from (the palm centre); the driver picks the seed.
     SavePlane {
         tip_px: [f64; 2],
         tip_p: [f64; 3],
-        pointed_px: Option<[f64; 2]>,
+        ray_from: [f64; 3],
     },
     /// Forget the last saved plane.
     UndoPlane,
@@ -198,7 +200,7 @@ pub struct StateMachine {
     menu_tile: usize,
     deb: Debouncer,
     last: Option<Gesture>,
-    last_tip: Option<([f64; 2], [f64; 3], Option<[f64; 2]>)>,
+    last_tip: Option<([f64; 2], [f64; 3], [f64; 3])>,
     jogging: bool,
     pub planes_saved: usize,
     pub events: Vec<Event>,
@@ -291,7 +293,7 @@ impl StateMachine {
         if let Some(h) = hand {
             if g == Some(Gesture::Point) && h.raw == Some(Gesture::Point) {
                 if let Some(tip) = h.pointing {
-                    self.last_tip = Some((tip.px, tip.p, h.pointed_px));
+                    self.last_tip = Some((tip.px, tip.p, h.palm_p));
                 }
             }
         }
@@ -360,11 +362,11 @@ impl StateMachine {
             Some(Gesture::Fist)
                 if self.mode == Mode::TeachPoints && prev == Some(Gesture::Point) =>
             {
-                if let Some((tip_px, tip_p, pointed_px)) = self.last_tip.take() {
+                if let Some((tip_px, tip_p, ray_from)) = self.last_tip.take() {
                     actions.push(Action::SavePlane {
                         tip_px,
                         tip_p,
-                        pointed_px,
+                        ray_from,
                     });
                 }
             }

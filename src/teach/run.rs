@@ -1,10 +1,12 @@
 //! The teach loop: frames in, events, planes, the edge, the robot path and jog commands out.
 
+use super::hands::{HandChoice, HandSelector};
 use super::jog::{self, JogParams, Twist};
 use super::{Action, StateMachine, TeachParams};
+use crate::background::{Background, BackgroundParams};
 use crate::edge::{find_edge, EdgeParams, EdgeResult, Method};
 use crate::frame::{Frame, Intrinsics};
-use crate::hand::{detect_bg, HandParams, HandSource};
+use crate::hand::{detect_bg, HandParams};
 use crate::params::PreprocessConfig;
 use crate::plane::{grow_with_retry, GrowParams, Grower, NormalFrame, PlaneError, Region};
 use crate::preprocess::NormalFrameBuilder;
@@ -12,6 +14,9 @@ use crate::robot::pose::{edge_path, Path};
 use crate::robot::Transform;
 use serde::Serialize;
 use std::sync::Arc;
+
+/// How far a pointed pixel may be moved to the most planar seed patch nearby, pixels.
+pub const SNAP_RADIUS_PX: i64 = 4;
 
 /// Teach-loop errors (bad input, no GPU when one is demanded).
 #[derive(Debug, thiserror::Error)]
@@ -37,6 +42,10 @@ pub struct TeachOptions {
     pub edge: EdgeParams,
     pub jog: JogParams,
     pub preprocess: PreprocessConfig,
+    /// The background model the hands stand in front of and the normal frame comes from.
+    pub background: BackgroundParams,
+    /// Which hand gives the gestures.
+    pub hand_choice: HandChoice,
     /// Camera → robot base; `None`: the path stays in the camera frame and says so.
     pub calib: Option<Transform>,
     /// Approach/retreat offset back along the tool axis, metres.
@@ -54,6 +63,8 @@ impl Default for TeachOptions {
             edge: EdgeParams::default(),
             jog: JogParams::default(),
             preprocess: PreprocessConfig::default(),
+            background: BackgroundParams::default(),
+            hand_choice: HandChoice::Auto,
             calib: None,
             offset: 0.05,
             speed: 0.05,
@@ -97,12 +108,11 @@ pub struct Teacher {
     builder: NormalFrameBuilder,
     grower: Option<crate::gpu::grow::GpuGrower>,
     sm: StateMachine,
-    ring: Vec<Vec<u16>>,
-    staging: Vec<Vec<u16>>,
-    down_run: usize,
-    ring_len: usize,
+    bg: Background,
+    hands: HandSelector,
     nf: Option<NormalFrame>,
-    nf_stale: bool,
+    /// Background frames the normal frame was built from (rebuilt when the background moved on).
+    nf_frames: usize,
     planes: Vec<SavedPlane>,
     edge: Option<EdgeResult>,
     path: Option<Path>,
@@ -128,20 +138,17 @@ impl Teacher {
             )?),
             None => None,
         };
-        let n = o.preprocess.frames as usize;
         let builder = NormalFrameBuilder::new(k, o.preprocess, gpu.as_ref())?;
         Ok(Teacher {
             k,
             sm: StateMachine::new(o.teach),
+            bg: Background::new(k, o.background),
+            hands: HandSelector::new(o.hand_choice),
             o,
             builder,
             grower,
-            ring: vec![vec![0; k.len()]; n],
-            staging: vec![vec![0; k.len()]; n],
-            down_run: 0,
-            ring_len: 0,
             nf: None,
-            nf_stale: true,
+            nf_frames: usize::MAX,
             planes: Vec::new(),
             edge: None,
             path: None,
@@ -164,36 +171,34 @@ impl Teacher {
         }
         let t0 = std::time::Instant::now();
         self.frames += 1;
-        // The normal frame: the first N frames of each hands-down period (before the hands come
-        // up and cover the surface), committed once N are collected; without a skeleton, the
-        // first N frames of the input.
-        let hands_down = match f.bodies.first() {
-            Some(b) => super::hands_up(b) == Some(false),
-            None => self.frames <= self.ring.len(),
-        };
-        if hands_down {
-            self.down_run += 1;
-            let n = self.ring.len();
-            if self.down_run <= n {
-                self.staging[self.down_run - 1].copy_from_slice(&f.depth);
-                if self.down_run == n {
-                    std::mem::swap(&mut self.ring, &mut self.staging);
-                    self.ring_len = n;
-                    self.nf_stale = true;
-                }
-            }
-        } else {
-            self.down_run = 0;
-        }
-        // The hands-down frames are the background that keeps a hand apart from the surface it
-        // points at.
-        let bg = (self.ring_len > 0).then(|| self.ring[0].as_slice());
+        // The hands stand in front of the background learned so far; then this frame teaches the
+        // background (a hand is an occluder and does not enter it).
+        let bg = (self.bg.frames() > 0).then_some(&self.bg);
         let dets = detect_bg(f, &self.k, &self.o.hand, bg);
-        let primary = dets
-            .iter()
-            .find(|d| d.source == HandSource::Right)
-            .or_else(|| dets.iter().find(|d| d.source == HandSource::Blob));
+        let primary = self.hands.choose(&dets);
+        if std::env::var_os("POINTPATH_DEBUG").is_some() {
+            eprintln!(
+                "DBG frame {} dets {:?} primary {:?}",
+                f.index,
+                dets.iter()
+                    .map(|d| (
+                        d.source,
+                        d.raw,
+                        d.tips.len(),
+                        d.palm.r as i32,
+                        d.palm.cx as i32,
+                        d.palm.cy as i32
+                    ))
+                    .collect::<Vec<_>>(),
+                primary.map(|d| (
+                    d.source,
+                    d.raw,
+                    d.pointing.map(|t| [t.px[0] as i32, t.px[1] as i32])
+                ))
+            );
+        }
         let actions = self.sm.step(f, primary, self.k.width);
+        self.bg.push(&f.depth);
         for a in actions {
             self.act(f.t_ms, a)?;
         }
@@ -201,18 +206,18 @@ impl Teacher {
         Ok(())
     }
 
+    /// The normal frame of the background as it is now: the paper's average of 5 frames, taken
+    /// per pixel over its last 5 unoccluded samples, filtered, with normals.
     fn normal_frame(&mut self) -> Result<&NormalFrame, TeachError> {
-        if self.nf_stale || self.nf.is_none() {
-            let frames: Vec<&[u16]> = self.ring[..self.ring_len.max(1)]
-                .iter()
-                .map(|v| v.as_slice())
-                .collect();
-            let nf = self.builder.build(&frames)?;
+        if self.nf.is_none() || self.nf_frames != self.bg.frames() {
+            let frames = self.bg.frames_for_chain();
+            let refs: Vec<&[u16]> = frames.iter().map(|f| f.as_slice()).collect();
+            let nf = self.builder.build(&refs)?;
             if let Some(g) = self.grower.as_mut() {
                 g.upload(&nf)?;
             }
             self.nf = Some(nf);
-            self.nf_stale = false;
+            self.nf_frames = self.bg.frames();
         }
         Ok(self.nf.as_ref().expect("just built"))
     }
@@ -237,44 +242,22 @@ impl Teacher {
             Action::SavePlane {
                 tip_px,
                 tip_p,
-                pointed_px,
+                ray_from,
             } => {
                 if self.planes.len() >= 2 {
                     self.sm.event(t, "ignored", serde_json::json!({"reason": "two planes are saved already; rock undoes the last"}));
                     return Ok(());
                 }
-                let k = self.k;
+                let patch = self.o.grow.seed_patch as i64;
                 let nf = self.normal_frame()?;
-                // The fingertip's own pixel when the finger is at the surface; the pointing ray's
-                // surface pixel when it is held away from it: more than 4 cm in front of the
-                // surface behind the tip, unless the ray meets a surface farther from the tip
-                // than that one (a finger steeply onto a face, where the palm → tip ray skims
-                // past it), up to 10 cm.
-                let (u, v) = (tip_px[0].round() as i64, tip_px[1].round() as i64);
-                let depth_at = |u: i64, v: i64| -> f64 {
-                    if u >= 0 && v >= 0 && (u as u32) < k.width && (v as u32) < k.height {
-                        nf.depth_mm[(v as u32 * k.width + u as u32) as usize] as f64 / 1000.0
-                    } else {
-                        0.0
-                    }
-                };
-                let zs = depth_at(u, v);
-                let behind = zs - tip_p[2];
-                let ray_gap = pointed_px.and_then(|q| {
-                    let z = depth_at(q[0].round() as i64, q[1].round() as i64);
-                    (z > 0.0).then(|| {
-                        let s = k.deproject(q[0], q[1], z);
-                        let d: f64 = (0..3).map(|i| (s[i] - tip_p[i]).powi(2)).sum();
-                        d.sqrt()
-                    })
-                });
-                let away = zs == 0.0
-                    || (behind > 0.04 && (behind > 0.10 || ray_gap.is_some_and(|g| g < behind)));
-                let seed_px = match (away, pointed_px) {
-                    (true, Some(p)) => p,
-                    _ => tip_px,
-                };
-                let seed = (seed_px[0].round() as i64, seed_px[1].round() as i64);
+                let (seed_px, from) = super::seed::choose(nf, tip_px, tip_p, ray_from);
+                let seed = super::seed::snap(
+                    nf,
+                    (seed_px[0].round() as i64, seed_px[1].round() as i64),
+                    SNAP_RADIUS_PX,
+                    patch,
+                );
+                let away = from == super::seed::SeedFrom::PointingRay;
                 match self.grow(seed) {
                     Ok(r) => {
                         let plane = r.plane;
@@ -338,6 +321,12 @@ impl Teacher {
     }
 
     fn make_edge(&mut self, t: f64) {
+        // Both planes from the same, latest normal frame: the first one grown again from its
+        // seed (the background has learned more since it was saved).
+        let first = (self.planes[0].seed[0], self.planes[0].seed[1]);
+        if let Ok(r) = self.grow(first) {
+            self.planes[0].region = r;
+        }
         let Some(nf) = self.nf.as_ref() else { return };
         match find_edge(
             nf,

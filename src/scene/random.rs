@@ -1,0 +1,646 @@
+//! Randomized teach-in scenes: one seed gives a whole scene (room, camera, workpiece, operator,
+//! sensor and a two-face teach-in timeline) drawn from wide ranges, so that the detectors are
+//! measured on people, rooms and sensors other than the built-in scenes'.
+//!
+//! The ranges and their sources:
+//! - **Operator body**: height 1.55–1.95 m (the 5th–95th percentile span of adult stature,
+//!   ISO/TR 7250-2 summary tables); hand length 16–21 cm, palm width 7–9.5 cm, index finger
+//!   radius 7–10 mm (the same tables' hand dimensions, both sexes); arm segment lengths ±8 %
+//!   and girth 0.85–1.2 about the stature's proportions.
+//! - **Where the operator stands**: behind the workpiece, beside it (left or right) or turned
+//!   by up to ±35° away from the camera, 1.2–3.0 m from the camera (the Kinect v2's working
+//!   range for skeleton tracking is 0.5–4.5 m; 1.2–3 m keeps the whole upper body in view).
+//! - **Workbench and workpiece**: a solid bench 0.70–1.10 m high (seated to standing work
+//!   heights, DIN 33406); on it a carton 20–45 × 15–35 × 10–35 cm, or an aluminium angle
+//!   profile, yawed by up to ±55°; cardboard, aluminium treated with developer spray or raw.
+//! - **Camera**: 1.2–2.3 m high, 1.0–2.3 m from the workpiece horizontally, within ±25° of
+//!   facing the operator's side, tilted down to the workpiece; Kinect v2 intrinsics with ±3 %
+//!   focal length and ±8 px principal point (unit-to-unit spread of factory calibrations), or a
+//!   Kinect v1's 640×480, f = 525 px with the structured-light model.
+//! - **Pointing style**: touching the face with the finger at 20–90° to it, or hovering
+//!   2–40 cm away with the hand above the navel (the pointing ray). A touch whose hand would be
+//!   below the navel becomes a hover from above (what an operator does when the gate pauses).
+//! - **Handedness**: one operator in four points with the left hand.
+//! - **Skeleton**: hand joint jitter σ 1–4 cm (Kinect v2 hand joints jitter by centimetres,
+//!   Otte et al., "Accuracy and reliability of the Kinect v2 for ... ", PLoS ONE 2016); tracking
+//!   drops of 0–0.05 per joint per second, 0.2–0.5 s long, to inferred or not tracked.
+//! - **Sensor**: one of the five [`SensorModel`]s (see `scene::sensor` for their sources),
+//!   axial noise ×0.8–1.5, lateral jitter 0.3–0.8 px, flying-pixel probability 0.3–0.9.
+//! - **Timeline**: hands down for 0.4–1.0 s first, or (one in three) raised from the start, so
+//!   that no hands-down background exists before teaching; point 1.0–1.4 s, fist 0.6–0.9 s per
+//!   face.
+
+use super::config::{
+    CameraConfig, HandKey, Keyframe, Material, NoiseConfig, ObjectConfig, OperatorConfig,
+    SceneConfig, SensorModel,
+};
+use crate::frame::Intrinsics;
+use crate::rng::Rng;
+use glam::DVec3;
+use std::collections::BTreeMap;
+
+/// How the operator points.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum PointingStyle {
+    /// The fingertip on the face.
+    Touch,
+    /// The fingertip held away from the face; the pointing ray finds it.
+    Hover,
+}
+
+impl PointingStyle {
+    pub fn name(self) -> &'static str {
+        match self {
+            PointingStyle::Touch => "touch",
+            PointingStyle::Hover => "hover",
+        }
+    }
+}
+
+/// Where the operator stands relative to the workpiece.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Placement {
+    Behind,
+    Beside,
+}
+
+/// A generated scene and what was drawn for it (for the evaluation's rows).
+#[derive(Clone, Debug)]
+pub struct RandomScene {
+    pub seed: u64,
+    pub cfg: SceneConfig,
+    /// The style of each of the two confirmations (a touch below the navel becomes a hover).
+    pub styles: [PointingStyle; 2],
+    pub sensor: SensorModel,
+    pub placement: Placement,
+    pub left_handed: bool,
+    /// True when the edge is concave (a face against the bench, or the angle's inside corner).
+    pub concave: bool,
+    /// True when the hands are raised from the first frame (no hands-down background first).
+    pub raised_from_start: bool,
+}
+
+impl RandomScene {
+    /// The pointing style of the scene: `touch` when both confirmations touch, `hover` when
+    /// both hover, else `mixed`.
+    pub fn style_name(&self) -> &'static str {
+        match self.styles {
+            [PointingStyle::Touch, PointingStyle::Touch] => "touch",
+            [PointingStyle::Hover, PointingStyle::Hover] => "hover",
+            _ => "mixed",
+        }
+    }
+
+    /// The scene file text.
+    pub fn toml(&self) -> String {
+        let head = format!(
+            "# Randomized teach-in scene, seed {} (pointpath render --randomize {}).\n# sensor {}, pointing {}, operator {}, {}-handed, {} edge{}\n",
+            self.seed,
+            self.seed,
+            self.sensor.name(),
+            self.style_name(),
+            match self.placement {
+                Placement::Behind => "behind the workpiece",
+                Placement::Beside => "beside the workpiece",
+            },
+            if self.left_handed { "left" } else { "right" },
+            if self.concave { "concave" } else { "convex" },
+            if self.raised_from_start {
+                ", hands raised from the start"
+            } else {
+                ""
+            }
+        );
+        head + &toml::to_string(&self.cfg).unwrap_or_default()
+    }
+}
+
+struct Draw(Rng);
+
+impl Draw {
+    fn u(&mut self, lo: f64, hi: f64) -> f64 {
+        lo + (hi - lo) * self.0.uniform()
+    }
+    fn chance(&mut self, p: f64) -> bool {
+        self.0.uniform() < p
+    }
+    fn pick<T: Copy>(&mut self, v: &[T]) -> T {
+        v[((self.0.uniform() * v.len() as f64) as usize).min(v.len() - 1)]
+    }
+}
+
+fn materials() -> BTreeMap<String, Material> {
+    let mut m = BTreeMap::new();
+    m.insert("cardboard".to_string(), Material::matte());
+    m.insert(
+        "aluminium_treated".into(),
+        Material {
+            noise_scale: 1.2,
+            dropout: 0.003,
+            dropout_grazing: 0.08,
+            outlier_prob: 0.0005,
+            outlier_mm: 15.0,
+            multipath_mm: 2.0,
+            ..Material::matte()
+        },
+    );
+    m.insert(
+        "aluminium_raw".into(),
+        Material {
+            noise_scale: 1.6,
+            dropout: 0.02,
+            dropout_grazing: 0.25,
+            saturation: 0.25,
+            specular_deg: 8.0,
+            outlier_prob: 0.01,
+            outlier_mm: 40.0,
+            multipath_mm: 6.0,
+            multipath_range_m: 0.03,
+        },
+    );
+    m.insert(
+        "painted".into(),
+        Material {
+            dropout: 0.0005,
+            dropout_grazing: 0.02,
+            multipath_mm: 0.0,
+            ..Material::matte()
+        },
+    );
+    m
+}
+
+/// A face of the workpiece or bench in world coordinates: corners (counter-clockwise from
+/// outside) and outward normal.
+#[derive(Clone, Copy, Debug)]
+struct FaceW {
+    name: &'static str,
+    c: [DVec3; 4],
+    n: DVec3,
+}
+
+fn box_faces(centre: DVec3, size: DVec3, yaw_deg: f64) -> Vec<FaceW> {
+    let r = glam::DMat3::from_rotation_z(yaw_deg.to_radians());
+    let h = size * 0.5;
+    let names = [
+        ("right", 0, 1.0),
+        ("left", 0, -1.0),
+        ("back", 1, 1.0),
+        ("front", 1, -1.0),
+        ("top", 2, 1.0),
+    ];
+    names
+        .iter()
+        .map(|&(name, ax, sign)| {
+            let n = r.col(ax) * sign;
+            let (a1, a2) = ((ax + 1) % 3, (ax + 2) % 3);
+            let fc = centre + n * h[ax];
+            let u = r.col(a1) * h[a1];
+            let v = r.col(a2) * h[a2];
+            FaceW {
+                name,
+                c: [fc - u - v, fc + u - v, fc + u + v, fc - u + v],
+                n,
+            }
+        })
+        .collect()
+}
+
+/// A point inside a face at (s, t) of its two sides.
+fn on_face(f: &FaceW, s: f64, t: f64) -> DVec3 {
+    f.c[0] + (f.c[1] - f.c[0]) * s + (f.c[3] - f.c[0]) * t
+}
+
+fn centre(f: &FaceW) -> DVec3 {
+    (f.c[0] + f.c[1] + f.c[2] + f.c[3]) * 0.25
+}
+
+/// How squarely a face looks at the camera: the cosine between its normal and the direction to
+/// the camera.
+fn facing(f: &FaceW, cam: DVec3) -> f64 {
+    f.n.dot((cam - centre(f)).normalize())
+}
+
+/// The hand key that points at `target` on a face with normal `n` (world), in `style`, from a
+/// shoulder at `shoulder`; the hand must stay above `navel_z`. `None` when no such pose exists.
+#[allow(clippy::too_many_arguments)]
+fn pointing_key(
+    d: &mut Draw,
+    style: PointingStyle,
+    target: DVec3,
+    n: DVec3,
+    shoulder: DVec3,
+    navel_z: f64,
+    finger_radius: f64,
+    hand_length: f64,
+) -> Option<(HandKey, PointingStyle)> {
+    let palm_back = 0.13 * hand_length / super::operator::HAND_LENGTH_M;
+    let key = |dir: DVec3, standoff: f64| HandKey {
+        gesture: "point".into(),
+        raised: true,
+        hold: false,
+        pos: None,
+        point_at: Some(target.to_array()),
+        standoff,
+        dir: dir.to_array(),
+        roll_deg: 0.0,
+    };
+    if style == PointingStyle::Touch {
+        // The finger at β to the face, leaning away from the operator.
+        let beta = d.u(20.0, 90.0).to_radians();
+        let away = target - shoulder;
+        let t = (away - n * away.dot(n)).normalize_or(n.any_orthonormal_vector());
+        let dir = (-n * beta.sin() + t * beta.cos()).normalize();
+        let palm = target - dir * (palm_back + finger_radius);
+        if palm.z > navel_z + 0.05 && (palm - shoulder).length() < 0.75 {
+            return Some((key(dir, finger_radius), PointingStyle::Touch));
+        }
+    }
+    // Hover: from above the navel, along a line between the shoulder's and the face's.
+    let standoff = d.u(0.02, 0.40);
+    let mut dir = ((target - shoulder).normalize() * 0.5 - n * 0.5).normalize();
+    for _ in 0..8 {
+        let palm = target - dir * (standoff + palm_back);
+        if palm.z > navel_z + 0.06 && (palm - shoulder).length() < 0.7 {
+            return Some((key(dir, standoff), PointingStyle::Hover));
+        }
+        // Come more from above (and nearer the shoulder).
+        dir = (dir + DVec3::new(0.0, 0.0, -0.35)).normalize();
+    }
+    None
+}
+
+fn lowered() -> HandKey {
+    HandKey {
+        gesture: "open".into(),
+        raised: false,
+        hold: false,
+        pos: None,
+        point_at: None,
+        standoff: 0.02,
+        dir: [0.0, 0.0, 1.0],
+        roll_deg: 0.0,
+    }
+}
+
+fn held(gesture: &str) -> HandKey {
+    HandKey {
+        gesture: gesture.into(),
+        hold: true,
+        ..lowered()
+    }
+}
+
+fn neutral(pos: DVec3) -> HandKey {
+    HandKey {
+        gesture: "fist".into(),
+        raised: true,
+        pos: Some(pos.to_array()),
+        dir: [0.0, 0.0, 1.0],
+        ..lowered()
+    }
+}
+
+/// Draws the scene of `seed`, retrying internally (a new draw of every range) until the
+/// operator can reach both faces with the hand above the navel and the faces face the camera.
+/// Deterministic in the seed.
+pub fn generate(seed: u64) -> RandomScene {
+    (0..10_000u64)
+        .find_map(|attempt| try_generate(seed, attempt))
+        .expect("some draw of the ranges gives a feasible scene")
+}
+
+fn try_generate(seed: u64, attempt: u64) -> Option<RandomScene> {
+    let mut d = Draw(Rng::new(&[seed, attempt, 0x5EED]));
+    // Bench and workpiece (world: z up; the workpiece at the origin).
+    let bench_h = d.u(0.70, 1.10);
+    let material = d.pick(&[
+        "cardboard",
+        "cardboard",
+        "aluminium_treated",
+        "aluminium_raw",
+    ]);
+    let yaw = d.u(-55.0, 55.0);
+    let angle_profile = material != "cardboard" && d.chance(0.4);
+    let size = if angle_profile {
+        DVec3::new(d.u(0.30, 0.45), d.u(0.12, 0.18), d.u(0.10, 0.15))
+    } else {
+        DVec3::new(d.u(0.20, 0.45), d.u(0.15, 0.35), d.u(0.10, 0.35))
+    };
+    // Camera: in front (−y) of the workpiece within ±25°, looking down at it.
+    let az = d.u(-25.0, 25.0).to_radians();
+    let dist = d.u(1.0, 2.3);
+    let cam_h = d.u(1.2, 2.3).max(bench_h + size.z + 0.3);
+    let cam = DVec3::new(dist * az.sin(), -dist * az.cos(), cam_h);
+    let look = DVec3::new(d.u(-0.1, 0.1), d.u(-0.05, 0.1), bench_h + size.z * 0.5);
+    let sensor = d.pick(&SensorModel::ALL);
+    let intrinsics = if sensor == SensorModel::StructuredLight {
+        Intrinsics {
+            width: 640,
+            height: 480,
+            fx: 525.0,
+            fy: 525.0,
+            cx: 319.5,
+            cy: 239.5,
+        }
+    } else {
+        let k = Intrinsics::KINECT_V2;
+        let f = k.fx * d.u(0.97, 1.03);
+        Intrinsics {
+            fx: f,
+            fy: f,
+            cx: k.cx + d.u(-8.0, 8.0),
+            cy: k.cy + d.u(-8.0, 8.0),
+            ..k
+        }
+    };
+    // Teach faces.
+    let (faces, concave): ([String; 2], bool);
+    let targets: [DVec3; 2];
+    let normals: [DVec3; 2];
+    let wp_centre = DVec3::new(0.0, 0.0, bench_h);
+    if angle_profile {
+        // Flange lying flat, web standing at its back edge: the inside corner faces the camera.
+        let r = glam::DMat3::from_rotation_z(yaw.to_radians());
+        let (l, fw, wh) = (size.x, size.y, size.z);
+        let web_n = -r.col(1);
+        let flange_pt = wp_centre + r * DVec3::new(d.u(-0.3, 0.3) * l, d.u(-0.35, 0.1) * fw, 0.004);
+        let web_pt = wp_centre
+            + r * DVec3::new(
+                d.u(-0.3, 0.3) * l,
+                fw * 0.5 - 0.004,
+                0.004 + d.u(0.35, 0.7) * wh,
+            );
+        if web_n.dot((cam - web_pt).normalize()) < 0.3 {
+            return None;
+        }
+        faces = ["wp.flange_top".into(), "wp.web_front".into()];
+        targets = [flange_pt, web_pt];
+        normals = [DVec3::Z, web_n];
+        concave = true;
+    } else {
+        let fs = box_faces(wp_centre + DVec3::Z * size.z * 0.5, size, yaw);
+        let visible: Vec<&FaceW> = fs
+            .iter()
+            .filter(|f| f.name != "top" && facing(f, cam) > 0.3)
+            .collect();
+        let top = fs.iter().find(|f| f.name == "top")?;
+        if visible.is_empty() || facing(top, cam) < 0.25 {
+            return None;
+        }
+        let side =
+            *visible[((d.0.uniform() * visible.len() as f64) as usize).min(visible.len() - 1)];
+        let side_pt = on_face(&side, d.u(0.3, 0.7), d.u(0.3, 0.7));
+        if d.chance(0.3) {
+            // The side against the bench (a concave edge seen at a grazing angle).
+            let bottom_mid = (side.c[0] + side.c[1]) * 0.5;
+            let along = (side.c[1] - side.c[0]).normalize();
+            let bench_pt = DVec3::new(bottom_mid.x, bottom_mid.y, bench_h)
+                + side.n * d.u(0.06, 0.14)
+                + along * d.u(-0.25, 0.25) * (side.c[1] - side.c[0]).length();
+            faces = [format!("wp.{}", side.name), "bench.top".into()];
+            targets = [side_pt, bench_pt];
+            normals = [side.n, DVec3::Z];
+            concave = true;
+        } else {
+            let top_pt = on_face(top, d.u(0.3, 0.7), d.u(0.3, 0.7));
+            faces = ["wp.top".into(), format!("wp.{}", side.name)];
+            targets = [top_pt, side_pt];
+            normals = [DVec3::Z, side.n];
+            concave = false;
+        }
+    }
+    let order_swap = d.chance(0.5);
+    let (faces, targets, normals) = if order_swap {
+        (
+            [faces[1].clone(), faces[0].clone()],
+            [targets[1], targets[0]],
+            [normals[1], normals[0]],
+        )
+    } else {
+        (faces, targets, normals)
+    };
+    // Operator.
+    let height = d.u(1.55, 1.95);
+    let k = height / 1.78;
+    let hand_length = d.u(0.16, 0.21);
+    let palm_width = d.u(0.07, 0.095);
+    let finger_radius = d.u(0.007, 0.010);
+    let left_handed = d.chance(0.25);
+    let placement = if d.chance(0.5) {
+        Placement::Behind
+    } else {
+        Placement::Beside
+    };
+    let to_cam = (DVec3::new(cam.x, cam.y, 0.0)).normalize();
+    let lateral = DVec3::new(-to_cam.y, to_cam.x, 0.0);
+    let half = size.x.max(size.y) * 0.5;
+    let foot = match placement {
+        Placement::Behind => -to_cam * (half + d.u(0.25, 0.45)) + lateral * d.u(-0.25, 0.25),
+        Placement::Beside => {
+            let side = if d.chance(0.5) { 1.0 } else { -1.0 };
+            lateral * side * (half + d.u(0.30, 0.50)) - to_cam * d.u(-0.05, 0.25)
+        }
+    };
+    let op_cam = (cam - DVec3::new(foot.x, foot.y, 1.2 * k)).length();
+    if !(1.2..=3.0).contains(&op_cam) {
+        return None;
+    }
+    if DVec3::new(foot.x, foot.y, 0.0).length() - 0.2 < half + 0.03 {
+        return None;
+    }
+    let face_cam = (cam - foot).truncate();
+    let facing_deg = face_cam.y.atan2(face_cam.x).to_degrees() + d.u(-35.0, 35.0);
+    let fa = facing_deg.to_radians();
+    let fwd = DVec3::new(fa.cos(), fa.sin(), 0.0);
+    let right = fwd.cross(DVec3::Z);
+    let side_sign = if left_handed { -1.0 } else { 1.0 };
+    let shoulder =
+        DVec3::new(foot.x, foot.y, 0.0) + right * (0.19 * k * side_sign) + DVec3::Z * 1.43 * k;
+    let other_shoulder =
+        DVec3::new(foot.x, foot.y, 0.0) - right * (0.19 * k * side_sign) + DVec3::Z * 1.43 * k;
+    let navel_z = 1.18 * k;
+    // The touched point must be in front of the operator (not behind the body).
+    for t in &targets {
+        if (*t - shoulder).truncate().dot(fwd.truncate()) < 0.05 {
+            return None;
+        }
+    }
+    let style = if d.chance(0.5) {
+        PointingStyle::Touch
+    } else {
+        PointingStyle::Hover
+    };
+    let mut keys_point = Vec::new();
+    let mut styles = [style; 2];
+    for i in 0..2 {
+        let (key, st) = pointing_key(
+            &mut d,
+            style,
+            targets[i],
+            normals[i],
+            shoulder,
+            navel_z,
+            finger_radius,
+            hand_length,
+        )?;
+        styles[i] = st;
+        keys_point.push(key);
+    }
+    let free = neutral(other_shoulder + fwd * 0.22 - DVec3::Z * 0.12 * k);
+    let point_neutral = neutral(shoulder + fwd * 0.22 - DVec3::Z * 0.12 * k);
+    // Timeline.
+    let raised_from_start = d.chance(1.0 / 3.0);
+    let mut keys: Vec<Keyframe> = Vec::new();
+    let mut push = |t: f64, pointing: HandKey, other: HandKey| {
+        let (right, left) = if left_handed {
+            (other, pointing)
+        } else {
+            (pointing, other)
+        };
+        keys.push(Keyframe {
+            t,
+            body: None,
+            right,
+            left,
+        });
+    };
+    let mut t = 0.0;
+    if raised_from_start {
+        push(t, point_neutral.clone(), free.clone());
+        t += d.u(0.4, 0.8);
+        push(t, held("fist"), held("fist"));
+    } else {
+        push(t, lowered(), lowered());
+        t += d.u(0.4, 1.0);
+        push(t, lowered(), lowered());
+        t += 0.5;
+        push(t, point_neutral.clone(), free.clone());
+        t += d.u(0.2, 0.5);
+        push(t, held("fist"), held("fist"));
+    }
+    for kp in keys_point {
+        t += d.u(0.4, 0.7);
+        push(t, kp, held("fist"));
+        t += d.u(1.0, 1.4);
+        push(t, held("fist"), held("fist"));
+        t += d.u(0.6, 0.9);
+        push(t, held("fist"), held("fist"));
+    }
+    t += 0.5;
+    push(t, point_neutral, free);
+    t += 0.5;
+    push(t, lowered(), lowered());
+    let duration = t + 0.6;
+    // The bench: its near edge 20 cm in front of the operator's feet (the body stays out of
+    // it), its far edge 15–40 cm beyond the workpiece, 0.9–1.6 m wide.
+    let a = (DVec3::new(foot.x, foot.y, 0.0)).normalize_or(DVec3::Y);
+    let near_edge = DVec3::new(foot.x, foot.y, 0.0).length() - 0.2;
+    let far_edge = -(half + d.u(0.15, 0.40));
+    let mid = a * ((near_edge + far_edge) * 0.5);
+    let bench = ObjectConfig::Table {
+        name: "bench".into(),
+        height: bench_h,
+        material: "painted".into(),
+        size: Some([d.u(0.9, 1.6), near_edge - far_edge]),
+        position: [mid.x, mid.y],
+        yaw_deg: a.y.atan2(a.x).to_degrees() - 90.0,
+    };
+    // Objects.
+    let mut objects = vec![
+        bench,
+        ObjectConfig::Table {
+            name: "floor".into(),
+            height: 0.0,
+            material: "painted".into(),
+            size: None,
+            position: [0.0, 0.0],
+            yaw_deg: 0.0,
+        },
+        ObjectConfig::Wall {
+            name: "wall".into(),
+            y: d.u(1.6, 3.5),
+            material: "painted".into(),
+        },
+    ];
+    if angle_profile {
+        objects.push(ObjectConfig::Angle {
+            name: "wp".into(),
+            length: size.x,
+            flange: size.y,
+            web: size.z,
+            thickness: 0.004,
+            position: wp_centre.to_array(),
+            yaw_deg: yaw,
+            material: material.into(),
+        });
+    } else {
+        objects.push(ObjectConfig::Box {
+            name: "wp".into(),
+            size: size.to_array(),
+            position: wp_centre.to_array(),
+            yaw_deg: yaw,
+            material: material.into(),
+        });
+    }
+    let noise = NoiseConfig {
+        axial_scale: d.u(0.8, 1.5),
+        lateral_px: d.u(0.3, 0.8),
+        flying_prob: d.u(0.3, 0.9),
+        hand_jitter_m: d.u(0.01, 0.04),
+        model: sensor,
+        joint_drop_rate: d.u(0.0, 0.05),
+        joint_drop_s: d.u(0.2, 0.5),
+        contact_hole_m: d.u(0.01, 0.025),
+        ..NoiseConfig::default()
+    };
+    let cfg = SceneConfig {
+        name: format!("random_{seed}"),
+        seed,
+        fps: 30.0,
+        duration_s: duration,
+        camera: CameraConfig {
+            position: cam.to_array(),
+            look_at: look.to_array(),
+            intrinsics: Some(intrinsics),
+            range_m: if sensor == SensorModel::StructuredLight {
+                [0.5, 4.0]
+            } else {
+                [0.5, 4.5]
+            },
+        },
+        noise,
+        materials: materials(),
+        objects,
+        teach_faces: faces.to_vec(),
+        operator: Some(OperatorConfig {
+            position: [foot.x, foot.y],
+            facing_deg,
+            height,
+            hand_length,
+            palm_width,
+            finger_radius,
+            arm_scale: d.u(0.92, 1.08),
+            girth: d.u(0.85, 1.2),
+            keys,
+        }),
+    };
+    // The operator must reach every target (the arm model clamps otherwise).
+    let scene = super::Scene::from_config(cfg.clone(), std::path::Path::new("random")).ok()?;
+    if scene.max_reach_shortfall() > 0.02 {
+        return None;
+    }
+    scene.true_edge()?;
+    Some(RandomScene {
+        seed,
+        cfg,
+        styles,
+        sensor,
+        placement,
+        left_handed,
+        concave,
+        raised_from_start,
+    })
+}

@@ -1,0 +1,156 @@
+//! Where a confirmed pointing's plane grows from: the fingertip's pixel when the finger is at
+//! the surface, else the surface pixel the pointing ray meets, then snapped to the most planar
+//! seed patch nearby, so a seed near a face's edge does not straddle two faces.
+
+use crate::frame::Intrinsics;
+use crate::normal_frame::NormalFrame;
+
+/// A finger this close to the surface behind its tip (metres) touches it.
+pub const TOUCH_M: f64 = 0.04;
+
+/// How the seed was found.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SeedFrom {
+    Fingertip,
+    PointingRay,
+}
+
+/// Surface depth of the normal frame at a pixel, metres (0 outside or invalid).
+fn surface_at(nf: &NormalFrame, u: f64, v: f64) -> f64 {
+    let k = &nf.k;
+    let (x, y) = (u.round() as i64, v.round() as i64);
+    if x < 0 || y < 0 || x >= k.width as i64 || y >= k.height as i64 {
+        return 0.0;
+    }
+    nf.depth_mm[(y as u32 * k.width + x as u32) as usize] as f64 / 1000.0
+}
+
+/// Marches the ray from `tip` along unit `dir` (camera frame, metres) over the background
+/// surface of `nf` until it reaches it; the pixel there. The surface must be at least 1 cm
+/// beyond the tip (not the finger's own background pixel).
+pub fn ray_to_surface(nf: &NormalFrame, tip: [f64; 3], dir: [f64; 3]) -> Option<[f64; 2]> {
+    let k: &Intrinsics = &nf.k;
+    let mut s = 0.01;
+    while s < 1.5 {
+        let q = [
+            tip[0] + dir[0] * s,
+            tip[1] + dir[1] * s,
+            tip[2] + dir[2] * s,
+        ];
+        let [u, v] = k.project(q)?;
+        if u < 0.0 || v < 0.0 || u >= k.width as f64 || v >= k.height as f64 {
+            return None;
+        }
+        let z = surface_at(nf, u, v);
+        if z > 0.0 && q[2] >= z - 0.005 {
+            return Some([u, v]);
+        }
+        s += 0.004;
+    }
+    None
+}
+
+/// The surface pixel of `nf` nearest in 3D to `p` among those within `radius_m` of it (searched
+/// in the image around `p`'s projection), with its distance.
+pub fn nearest_surface(nf: &NormalFrame, p: [f64; 3], radius_m: f64) -> Option<([f64; 2], f64)> {
+    let k = &nf.k;
+    let [u, v] = k.project(p)?;
+    let r = (radius_m * k.fx / p[2]).ceil() as i64;
+    let (w, h) = (k.width as i64, k.height as i64);
+    let (cu, cv) = (u.round() as i64, v.round() as i64);
+    let mut best: Option<([f64; 2], f64)> = None;
+    for y in (cv - r).max(0)..=(cv + r).min(h - 1) {
+        for x in (cu - r).max(0)..=(cu + r).min(w - 1) {
+            let q = nf.vertices[(y * w + x) as usize];
+            if q[3] <= 0.0 {
+                continue;
+            }
+            let d = ((q[0] as f64 - p[0]).powi(2)
+                + (q[1] as f64 - p[1]).powi(2)
+                + (q[2] as f64 - p[2]).powi(2))
+            .sqrt();
+            if d <= radius_m && best.is_none_or(|b| d < b.1) {
+                best = Some(([x as f64, y as f64], d));
+            }
+        }
+    }
+    best
+}
+
+/// The seed pixel of a confirmed pointing: the surface pixel nearest the fingertip in 3D when
+/// one lies within [`TOUCH_M`] of it (the finger touches, or nearly); otherwise where the
+/// pointing ray (from `ray_from` through the tip) meets the surface; the fingertip's own pixel
+/// when neither exists.
+pub fn choose(
+    nf: &NormalFrame,
+    tip_px: [f64; 2],
+    tip_p: [f64; 3],
+    ray_from: [f64; 3],
+) -> ([f64; 2], SeedFrom) {
+    if let Some((px, _)) = nearest_surface(nf, tip_p, TOUCH_M) {
+        return (px, SeedFrom::Fingertip);
+    }
+    let d = [
+        tip_p[0] - ray_from[0],
+        tip_p[1] - ray_from[1],
+        tip_p[2] - ray_from[2],
+    ];
+    let l = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
+    if l > 1e-4 {
+        let dir = [d[0] / l, d[1] / l, d[2] / l];
+        if let Some(px) = ray_to_surface(nf, tip_p, dir) {
+            return (px, SeedFrom::PointingRay);
+        }
+    }
+    (tip_px, SeedFrom::Fingertip)
+}
+
+/// The pixel within `radius` of `(u, v)` whose `patch`×`patch` neighbourhood has the most
+/// coherent valid normals (the length of their mean, times their valid share), preferring the
+/// nearer of equals; `(u, v)` itself when nothing nearby has normals.
+pub fn snap(nf: &NormalFrame, (u, v): (i64, i64), radius: i64, patch: i64) -> (i64, i64) {
+    let (w, h) = (nf.k.width as i64, nf.k.height as i64);
+    let half = patch / 2;
+    let score = |cu: i64, cv: i64| -> f64 {
+        let (mut s, mut n, mut total) = ([0.0f64; 3], 0usize, 0usize);
+        for y in cv - half..cv - half + patch {
+            for x in cu - half..cu - half + patch {
+                if x < 0 || y < 0 || x >= w || y >= h {
+                    continue;
+                }
+                total += 1;
+                let q = nf.normals[(y * w + x) as usize];
+                if q[3] > 0.0 {
+                    for c in 0..3 {
+                        s[c] += q[c] as f64;
+                    }
+                    n += 1;
+                }
+            }
+        }
+        if n == 0 {
+            return 0.0;
+        }
+        let len = (s[0] * s[0] + s[1] * s[1] + s[2] * s[2]).sqrt() / n as f64;
+        len * n as f64 / total.max(1) as f64
+    };
+    let mut best = ((u, v), score(u, v) + 1e-3);
+    for dv in -radius..=radius {
+        for du in -radius..=radius {
+            if du * du + dv * dv > radius * radius {
+                continue;
+            }
+            let (cu, cv) = (u + du, v + dv);
+            if cu < 0 || cv < 0 || cu >= w || cv >= h {
+                continue;
+            }
+            // A small preference for the pointed pixel itself: 0.2 % coherence per pixel.
+            let s = score(cu, cv) - 0.002 * ((du * du + dv * dv) as f64).sqrt();
+            if s > best.1 {
+                best = ((cu, cv), s);
+            }
+        }
+    }
+    best.0
+}
