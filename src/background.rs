@@ -72,8 +72,20 @@ pub struct Background {
     ring_pos: Vec<u8>,
     /// This frame's class of each pixel (for the neighbourhood test of a reveal).
     class: Vec<u8>,
+    /// This frame's known occluders ([`Background::push_except`]), and for how many frames in
+    /// a row each pixel has been one.
+    skip: Vec<u8>,
+    skip_run: Vec<u16>,
     frames: usize,
 }
+
+/// A pixel a detector calls an occluder for longer than this (3 s at 30 frames/s, over twice
+/// the longest hold of a gesture) is learned anyway: a detector's mistake cannot keep a surface
+/// out of the model for good.
+pub const MAX_OCCLUDED_FRAMES: u16 = 90;
+
+/// Frames a pixel stays an occluder after a detector last called it one (0.5 s at 30 frames/s).
+pub const OCCLUDER_HOLD_FRAMES: u8 = 15;
 
 const MATCH: u8 = 1;
 const FARTHER: u8 = 2;
@@ -102,6 +114,8 @@ impl Background {
             ring: vec![[0; RING]; n],
             ring_pos: vec![0; n],
             class: vec![0; n],
+            skip: vec![0; n],
+            skip_run: vec![0; n],
             frames: 0,
         }
     }
@@ -149,8 +163,24 @@ impl Background {
 
     /// Takes one frame (mm, 0 = no data) into the model.
     pub fn push(&mut self, depth: &[u16]) {
+        self.push_except(depth, &[]);
+    }
+
+    /// [`Background::push`], with the pixels (image indices) a detector knows to be an
+    /// occluder left out: a hand held still, or raised before the first frame, then never enters
+    /// the model, and its first sight is no background.
+    pub fn push_except(&mut self, depth: &[u16], occluders: &[u32]) {
         if depth.len() != self.mean.len() {
             return;
+        }
+        // A detector misses a hand now and then: a pixel stays an occluder for
+        // OCCLUDER_HOLD_FRAMES after it was last called one, so one missed frame does not
+        // teach the model a hand.
+        self.skip.iter_mut().for_each(|s| *s = s.saturating_sub(1));
+        for &i in occluders {
+            if let Some(s) = self.skip.get_mut(i as usize) {
+                *s = OCCLUDER_HOLD_FRAMES;
+            }
         }
         self.frames += 1;
         let p = self.p;
@@ -158,12 +188,32 @@ impl Background {
         let h = self.k.height as usize;
         for (i, &d) in depth.iter().enumerate() {
             self.class[i] = 0;
+            if self.skip[i] > 0 && self.skip_run[i] < MAX_OCCLUDED_FRAMES {
+                self.skip_run[i] += 1;
+                continue;
+            }
+            self.skip_run[i] = 0;
+            let m = self.mean[i];
             if d == 0 {
+                if m == 0.0 {
+                    // Known empty (beyond the range, a window): count it.
+                    self.near_run[i] = 0;
+                    self.cand_run[i] = self.cand_run[i].saturating_add(1);
+                }
                 continue;
             }
             let df = d as f32;
-            let m = self.mean[i];
             if m == 0.0 {
+                // A pixel seen empty for a while takes a surface only when it stays (a hand
+                // moving into the empty view is no background); a pixel never seen takes the
+                // first one.
+                if self.cand_run[i] >= p.reveal_frames {
+                    self.near_run[i] = self.near_run[i].saturating_add(1);
+                    if self.near_run[i] >= p.settle_frames {
+                        self.reset(i, df);
+                    }
+                    continue;
+                }
                 self.reset(i, df);
                 self.class[i] = MATCH;
                 continue;
@@ -364,6 +414,37 @@ mod tests {
             b.push(&[1500, 1500, 1200, 0]);
         }
         assert_eq!(b.at(2).round(), 1200.0, "settled after 10 s");
+    }
+
+    #[test]
+    fn a_known_occluder_stays_out_until_a_detector_has_held_it_too_long() {
+        let mut b = Background::new(k(), BackgroundParams::default());
+        // Pixel 0: a hand raised before the first frame, called an occluder; then it leaves.
+        // Pixel 1: the wall. Pixel 2: called an occluder for ever (a detector's mistake).
+        for _ in 0..30 {
+            b.push_except(&[1000, 1500, 1200, 0], &[0, 2]);
+        }
+        assert_eq!(b.at(0), 0.0, "the hand never entered");
+        assert_eq!(b.at(1), 1500.0);
+        // One missed detection does not teach the model the hand (the hold).
+        b.push_except(&[1000, 1500, 1200, 0], &[2]);
+        assert_eq!(b.at(0), 0.0, "held through a missed frame");
+        for _ in 0..(OCCLUDER_HOLD_FRAMES as usize + 1) {
+            b.push_except(&[1500, 1500, 1200, 0], &[2]);
+        }
+        assert_eq!(
+            b.at(0),
+            1500.0,
+            "the surface behind the hand is its first sight"
+        );
+        for _ in 0..MAX_OCCLUDED_FRAMES {
+            b.push_except(&[1500, 1500, 1200, 0], &[2]);
+        }
+        assert_eq!(
+            b.at(2),
+            1200.0,
+            "an occluder called for over 3 s is learned anyway"
+        );
     }
 
     #[test]

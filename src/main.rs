@@ -65,6 +65,10 @@ enum Cmd {
         /// nearest compact blob and there is NO safety gate (every event says so).
         #[arg(long)]
         no_skeleton: bool,
+        /// The hand that gives the gestures: auto follows whichever hand shows intent (point,
+        /// open, pistol, rock), so a left-handed operator needs no setting.
+        #[arg(long, value_enum, default_value = "auto")]
+        hand: pointpath::teach::hands::HandChoice,
     },
     /// Render a scene file (or built-in scene name) into a session directory with ground truth.
     Render {
@@ -203,6 +207,12 @@ enum EvalCmd {
     /// Fingertips and gestures on rendered sequences (default: the built-in gestures scene).
     Hand {
         scenes: Vec<String>,
+        /// Instead, this many randomized teach-in scenes (seeds from --seed).
+        #[arg(long)]
+        randomize: Option<usize>,
+        /// First seed of --randomize (tuning used 0–999; quote held-out figures from 10000 on).
+        #[arg(long, default_value_t = 10_000)]
+        seed: u64,
         /// Only the first N frames of each scene.
         #[arg(long)]
         frames: Option<usize>,
@@ -392,6 +402,7 @@ fn run() -> Result<Option<CliError>, CliError> {
             workspace,
             seed,
             no_skeleton,
+            hand,
         } => {
             let opts = cli::TeachCli {
                 input,
@@ -404,6 +415,7 @@ fn run() -> Result<Option<CliError>, CliError> {
                 workspace,
                 seed,
                 no_skeleton,
+                hand,
                 progress: tty,
             };
             let r = cli::teach(&opts)?;
@@ -462,10 +474,21 @@ fn run() -> Result<Option<CliError>, CliError> {
             what:
                 EvalCmd::Hand {
                     scenes,
+                    randomize,
+                    seed,
                     frames,
                     json,
                 },
-        } => print!("{}", cli::eval_hand(&scenes, frames, json.as_deref(), tty)?),
+        } => print!(
+            "{}",
+            cli::eval_hand(
+                &scenes,
+                randomize.map(|n| (seed, n)),
+                frames,
+                json.as_deref(),
+                tty
+            )?
+        ),
         Cmd::Eval {
             what:
                 EvalCmd::Corners {

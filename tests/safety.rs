@@ -62,6 +62,7 @@ fn hand(g: Gesture) -> HandDetection {
         wrist_dir: [0.0, -1.0],
         contour: Vec::new(),
         candidates: Vec::new(),
+        pixels: Vec::new(),
     }
 }
 

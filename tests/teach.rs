@@ -68,6 +68,7 @@ fn hand(g: Option<Gesture>, cx: f64) -> HandDetection {
         wrist_dir: [0.0, -1.0],
         contour: Vec::new(),
         candidates: Vec::new(),
+        pixels: Vec::new(),
     }
 }
 

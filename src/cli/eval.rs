@@ -70,19 +70,34 @@ pub fn eval_corners(
 /// `pointpath eval hand`.
 pub fn eval_hand(
     scenes: &[String],
+    randomize: Option<(u64, usize)>,
     frames: Option<usize>,
     json: Option<&Path>,
     show: bool,
 ) -> Result<String, CliError> {
-    let names: Vec<String> = if scenes.is_empty() {
-        vec!["gestures".into()]
-    } else {
-        scenes.to_vec()
+    let (names, loaded): (Vec<String>, Vec<Scene>) = match randomize {
+        Some((seed, n)) => {
+            let v: Vec<Scene> = (seed..seed + n as u64)
+                .map(super::random_scene)
+                .collect::<Result<_, _>>()?;
+            (
+                vec![format!("randomized seeds {seed}–{}", seed + n as u64 - 1)],
+                v,
+            )
+        }
+        None => {
+            let names: Vec<String> = if scenes.is_empty() {
+                vec!["gestures".into()]
+            } else {
+                scenes.to_vec()
+            };
+            let v = names
+                .iter()
+                .map(|n| open_scene(n))
+                .collect::<Result<_, _>>()?;
+            (names, v)
+        }
     };
-    let loaded: Vec<Scene> = names
-        .iter()
-        .map(|n| open_scene(n))
-        .collect::<Result<_, _>>()?;
     let total: usize = loaded
         .iter()
         .map(|s| frames.unwrap_or(usize::MAX).min(s.frame_count()))

@@ -25,6 +25,8 @@ pub struct TeachCli {
     pub seed: Option<u64>,
     /// Drop the bodies from every frame (a plain depth camera) and run without the safety gate.
     pub no_skeleton: bool,
+    /// The hand that gives the gestures.
+    pub hand: crate::teach::hands::HandChoice,
     pub progress: bool,
 }
 
@@ -42,6 +44,7 @@ impl TeachCli {
             workspace: Workspace::default(),
             seed: None,
             no_skeleton: false,
+            hand: crate::teach::hands::HandChoice::Auto,
             progress: false,
         }
     }
@@ -67,6 +70,7 @@ pub fn teach_run(o: &TeachCli) -> Result<TeachRun, CliError> {
     if o.no_skeleton {
         opts.teach.gate = crate::teach::GateMode::Off;
     }
+    opts.hand_choice = o.hand;
     let spec = o.input.clone().unwrap_or_else(|| "cardboard_box".into());
     if is_recording(&spec) {
         let p = Path::new(&spec);

@@ -2,7 +2,7 @@
 //! skeleton's HandTip joint, false-tip rate and time per hand, on rendered sequences.
 
 use crate::hand::gesture::{Debouncer, Gesture};
-use crate::hand::{detect, HandParams, HandSource};
+use crate::hand::{detect_bg, HandParams, HandSource};
 use crate::scene::Scene;
 use serde::Serialize;
 
@@ -71,24 +71,38 @@ pub fn run(
         let mut deb = Debouncer::new(p.debounce);
         let mut last_change = 0usize;
         let mut prev_truth: Option<String> = None;
+        // The hand judged: the one that points in the timeline (the right unless only the left
+        // does). The background is learned as the teach loop learns it.
+        let side = pointing_side(&scene);
+        let source = if side == "left" {
+            HandSource::Left
+        } else {
+            HandSource::Right
+        };
+        let mut bg = crate::background::Background::new(k, Default::default());
         for i in 0..n {
             let rf = scene.render(i);
             let t0 = std::time::Instant::now();
-            let dets = detect(&rf.frame, &k, p);
+            let dets = detect_bg(&rf.frame, &k, p, (bg.frames() > 0).then_some(&bg));
             t_total += t0.elapsed().as_secs_f64() * 1000.0;
+            bg.push_except(
+                &rf.frame.depth,
+                &crate::hand::occluder_pixels(&dets, &rf.frame.depth, &k),
+            );
             hands += dets.len().max(1);
             progress.inc(1);
-            let Some(th) = rf.truth.hands.iter().find(|h| h.side == "right") else {
+            let Some(th) = rf.truth.hands.iter().find(|h| h.side == side) else {
                 continue;
             };
-            let d = dets.iter().find(|d| d.source == HandSource::Right);
+            let d = dets.iter().find(|d| d.source == source);
             let raw = d.and_then(|d| d.raw);
             let pubd = deb.push(raw);
             if prev_truth.as_deref() != Some(th.gesture.as_str()) {
                 last_change = i;
                 prev_truth = Some(th.gesture.clone());
             }
-            if !th.raised {
+            // Only a raised hand counts, and only one the camera sees.
+            if !th.raised || !th.hand_visible {
                 continue;
             }
             let tg = Gesture::parse(&th.gesture).ok();
@@ -146,6 +160,24 @@ pub fn run(
     e.ms_per_hand = t_total / hands.max(1) as f64;
     e.tip_detection_rate = e.tips_found as f64 / e.pointing_frames.max(1) as f64;
     e
+}
+
+/// The side whose hand points somewhere in the scene's timeline: "right" unless only the left
+/// one does.
+fn pointing_side(s: &Scene) -> &'static str {
+    let any = |side: &str| {
+        (0..s.frame_count()).step_by(5).any(|i| {
+            s.render_truth_only(i)
+                .hands
+                .iter()
+                .any(|h| h.side == side && h.gesture == "point")
+        })
+    };
+    if !any("right") && any("left") {
+        "left"
+    } else {
+        "right"
+    }
 }
 
 fn clone_scene(s: &Scene) -> Scene {

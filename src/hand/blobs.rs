@@ -308,6 +308,7 @@ fn detection(
         &roi,
         mask,
         Some(WristHint::Dir(wd)),
+        None,
     )
 }
 

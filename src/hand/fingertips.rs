@@ -89,10 +89,12 @@ pub(super) fn analyse(
     roi: &Roi,
     mask: Vec<bool>,
     wrist: Option<WristHint>,
+    anchor: Option<([f64; 2], f64)>,
 ) -> Option<HandDetection> {
     if mask.iter().filter(|&&m| m).count() < 30 {
         return None;
     }
+    let mask = repair(frame, k, roi, mask);
     let contour = outer_contour(&Mask {
         w: roi.w,
         h: roi.h,
@@ -106,21 +108,56 @@ pub(super) fn analyse(
         mask: &mask,
         contour,
     };
-    let pc = palm::largest_empty_circle(&sh.contour, |x, y| sh.inside(x, y))?;
+    // The palm's centre near the skeleton's hand joint when there is one (within `radius` px):
+    // else the largest empty circle of a hand with its forearm may sit in the forearm.
+    let near_anchor = |x: f64, y: f64| {
+        anchor
+            .is_none_or(|([ax, ay], r)| (x + roi.x0 as f64 - ax).hypot(y + roi.y0 as f64 - ay) <= r)
+    };
+    let mut circles = palm::empty_circles(&sh.contour, |x, y| sh.inside(x, y) && near_anchor(x, y));
+    if circles.is_empty() {
+        circles = palm::empty_circles(&sh.contour, |x, y| sh.inside(x, y));
+    }
+    // Skeleton-free, the region is cut around the nearest extremity and may leave its square at
+    // the fingers as well as at the arm: the largest circle, as in the paper.
+    let pc = if anchor.is_some() {
+        palm_at_arm_end(&sh, &circles)
+    } else {
+        circles.iter().copied().max_by(|a, b| a.r.total_cmp(&b.r))
+    }?;
     if pc.r < 1.5 {
         return None;
     }
     let zp = palm_depth(frame, k, &sh, &pc)?;
     let (gx, gy) = (pc.cx + roi.x0 as f64, pc.cy + roi.y0 as f64);
     let wd = arm_direction(wrist, &sh, &pc, [gx, gy]);
-    let (tips, candidates) = fingertips(frame, k, p, &sh, &pc, wd);
+    let palm_p = k.deproject(gx, gy, zp);
+    let r3 = pc.r * zp / k.fx;
+    // The forearm's 3D direction (elbow or wrist → palm) when the skeleton gives one.
+    let arm3 = match wrist {
+        Some(WristHint::Point(_, j)) => {
+            unit3([palm_p[0] - j[0], palm_p[1] - j[1], palm_p[2] - j[2]])
+        }
+        _ => None,
+    };
+    let (mut tips, candidates) = fingertips(frame, k, p, &sh, &pc, wd, (palm_p, arm3));
+    // The 3D check: a 2D tip must reach out from the palm in 3D (else it is a knuckle); where
+    // k-curvature finds no tip, a finger foreshortened toward the camera still reaches out.
+    let reach = |t: &Tip| dist3(t.p, palm_p);
+    // Skeleton-free blobs keep the paper's 2D tips: their palm circle, cut around the nearest
+    // extremity, is not anchored to a hand joint and can be too large for a reach in radii.
+    if anchor.is_some() {
+        tips.retain(|t| t.p[2] > zp + 0.02 || reach(t) >= p.min_tip_reach_radii * r3);
+        if tips.is_empty() {
+            tips = reaching_tips(frame, k, p, &sh, palm_p, zp, (&pc, wd), arm3);
+        }
+    }
     let raw = gesture::from_count(tips.len());
     let pointing = tips.iter().copied().max_by(|a, b| {
         let da = (a.px[0] - gx).powi(2) + (a.px[1] - gy).powi(2);
         let db = (b.px[0] - gx).powi(2) + (b.px[1] - gy).powi(2);
         da.total_cmp(&db)
     });
-    let palm_p = k.deproject(gx, gy, zp);
     let pointed_px =
         pointing.and_then(|t| ray::pointed_surface(frame, k, palm_p, t.p, zp + p.band_back_m));
     Some(HandDetection {
@@ -143,7 +180,142 @@ pub(super) fn analyse(
             .map(|&(x, y)| (x + roi.x0 as i32, y + roi.y0 as i32))
             .collect(),
         candidates,
+        pixels: (0..roi.w * roi.h)
+            .filter(|&i| mask[i])
+            .map(|i| ((roi.y0 + i / roi.w) * k.width as usize + roi.x0 + i % roi.w) as u32)
+            .collect(),
     })
+}
+
+/// Fills the hand mask's no-data pixels that the hand surrounds: holes (no-data pixels not
+/// connected to the ROI's border through non-hand pixels) and the one-pixel streaks a
+/// structured-light sensor's shadows leave across a hand (no-data pixels with at least 5 of
+/// their 8 neighbours on the hand), so that neither becomes a notch in the contour.
+fn repair(frame: &Frame, k: &Intrinsics, roi: &Roi, mut mask: Vec<bool>) -> Vec<bool> {
+    let (w, rw, rh) = (k.width as usize, roi.w, roi.h);
+    let nodata = |x: usize, y: usize| frame.depth[(roi.y0 + y) * w + roi.x0 + x] == 0;
+    for _ in 0..2 {
+        let before = mask.clone();
+        for y in 1..rh.saturating_sub(1) {
+            for x in 1..rw.saturating_sub(1) {
+                let i = y * rw + x;
+                if before[i] || !nodata(x, y) {
+                    continue;
+                }
+                let mut n = 0;
+                for dy in [rw as isize * -1, 0, rw as isize] {
+                    for dx in [-1isize, 0, 1] {
+                        let j = (i as isize + dy + dx) as usize;
+                        n += (j != i && before[j]) as usize;
+                    }
+                }
+                if n >= 5 {
+                    mask[i] = true;
+                }
+            }
+        }
+    }
+    // Holes: flood the non-hand pixels from the border; what is not reached is inside.
+    let mut outside = vec![false; rw * rh];
+    let mut stack: Vec<usize> = (0..rw * rh)
+        .filter(|&i| {
+            let (x, y) = (i % rw, i / rw);
+            (x == 0 || y == 0 || x + 1 == rw || y + 1 == rh) && !mask[i]
+        })
+        .collect();
+    for &i in &stack {
+        outside[i] = true;
+    }
+    while let Some(i) = stack.pop() {
+        let (x, y) = (i % rw, i / rw);
+        for (nx, ny) in [
+            (x.wrapping_sub(1), y),
+            (x + 1, y),
+            (x, y.wrapping_sub(1)),
+            (x, y + 1),
+        ] {
+            if nx < rw && ny < rh {
+                let j = ny * rw + nx;
+                if !mask[j] && !outside[j] {
+                    outside[j] = true;
+                    stack.push(j);
+                }
+            }
+        }
+    }
+    for i in 0..rw * rh {
+        if !mask[i] && !outside[i] && nodata(i % rw, i / rw) {
+            mask[i] = true;
+        }
+    }
+    mask
+}
+
+/// The palm among the empty circles: the largest, unless the mask leaves the ROI (the forearm
+/// entering its square), where a forearm as wide as a fist can hold an empty circle as large as
+/// the palm's. Then the palm is the large circle (within 80 % of the largest radius) at the
+/// arm's far end: the largest of those within one largest radius of the greatest geodesic
+/// distance (through the mask) from where the mask meets the ROI's border.
+fn palm_at_arm_end(sh: &Shape, circles: &[Circle]) -> Option<Circle> {
+    let r_max = circles.iter().map(|c| c.r).fold(0.0, f64::max);
+    let large: Vec<&Circle> = circles.iter().filter(|c| c.r >= 0.8 * r_max).collect();
+    let largest = || {
+        large
+            .iter()
+            .copied()
+            .copied()
+            .max_by(|a, b| a.r.total_cmp(&b.r))
+    };
+    let (w, h) = (sh.roi.w, sh.roi.h);
+    let mut dist = vec![u32::MAX; w * h];
+    let mut queue = std::collections::VecDeque::new();
+    for y in 0..h {
+        for x in 0..w {
+            let i = y * w + x;
+            if sh.mask[i] && (x == 0 || y == 0 || x + 1 == w || y + 1 == h) {
+                dist[i] = 0;
+                queue.push_back(i);
+            }
+        }
+    }
+    if queue.is_empty() {
+        return largest();
+    }
+    while let Some(i) = queue.pop_front() {
+        let (x, y) = (i % w, i / w);
+        for (nx, ny) in [
+            (x.wrapping_sub(1), y),
+            (x + 1, y),
+            (x, y.wrapping_sub(1)),
+            (x, y + 1),
+        ] {
+            if nx < w && ny < h {
+                let j = ny * w + nx;
+                if sh.mask[j] && dist[j] == u32::MAX {
+                    dist[j] = dist[i] + 1;
+                    queue.push_back(j);
+                }
+            }
+        }
+    }
+    let g = |c: &Circle| {
+        let (x, y) = (
+            c.cx.round().max(0.0) as usize,
+            c.cy.round().max(0.0) as usize,
+        );
+        match dist.get(y.min(h - 1) * w + x.min(w - 1)) {
+            Some(&d) if d != u32::MAX => d as f64,
+            _ => 0.0,
+        }
+    };
+    let g_max = large.iter().map(|c| g(c)).fold(0.0, f64::max);
+    large
+        .iter()
+        .filter(|c| g(c) >= g_max - r_max)
+        .copied()
+        .copied()
+        .max_by(|a, b| a.r.total_cmp(&b.r))
+        .or_else(largest)
 }
 
 /// Palm depth, metres: the median of the mask pixels within r/2 of the palm centre.
@@ -156,8 +328,10 @@ fn palm_depth(frame: &Frame, k: &Intrinsics, sh: &Shape, pc: &Circle) -> Option<
         for x in
             (pc.cx - rr).floor().max(0.0) as usize..=((pc.cx + rr).ceil() as usize).min(roi.w - 1)
         {
-            if sh.mask[y * roi.w + x] {
-                pd.push(frame.depth[(roi.y0 + y) * w + roi.x0 + x]);
+            // Bridged gaps and filled holes are in the mask without depth.
+            let d = frame.depth[(roi.y0 + y) * w + roi.x0 + x];
+            if sh.mask[y * roi.w + x] && d > 0 {
+                pd.push(d);
             }
         }
     }
@@ -170,7 +344,7 @@ fn palm_depth(frame: &Frame, k: &Intrinsics, sh: &Shape, pc: &Circle) -> Option<
 /// from where it touches the ROI border (the arm).
 fn arm_direction(wrist: Option<WristHint>, sh: &Shape, pc: &Circle, g: [f64; 2]) -> [f64; 2] {
     let wd = match wrist {
-        Some(WristHint::Point(wp)) if (g[0] - wp[0]).hypot(g[1] - wp[1]) > 0.5 * pc.r => {
+        Some(WristHint::Point(wp, _)) if (g[0] - wp[0]).hypot(g[1] - wp[1]) > 0.5 * pc.r => {
             [g[0] - wp[0], g[1] - wp[1]]
         }
         Some(WristHint::Dir(d)) => d,
@@ -184,6 +358,11 @@ fn arm_direction(wrist: Option<WristHint>, sh: &Shape, pc: &Circle, g: [f64; 2])
 /// wrist direction `wd` are the candidates; k-curvature inside the merged contour ROIs around
 /// them, each contour point examined once, takes the sharpest convex peaks (local minima of the
 /// angle, k apart) as tips. Returns the tips and the candidates (kept or dropped, image pixels).
+///
+/// The cone is taken in 3D when the skeleton gives the forearm (`arm3`, unit elbow → palm, with
+/// the palm centre `palm_p`): a hand raised and pointing down at a bench bends at the wrist by
+/// about 90°, which the image can foreshorten to well over the cone's 110° (the forearm seen
+/// end-on), while in 3D it stays inside.
 #[allow(clippy::type_complexity)]
 fn fingertips(
     frame: &Frame,
@@ -192,6 +371,7 @@ fn fingertips(
     sh: &Shape,
     pc: &Circle,
     wd: [f64; 2],
+    (palm_p, arm3): ([f64; 3], Option<[f64; 3]>),
 ) -> (Vec<Tip>, Vec<((i32, i32), bool)>) {
     let (roi, local) = (sh.roi, &sh.contour);
     let kk = ((p.k_frac * pc.r).round() as usize).clamp(3, 40);
@@ -199,9 +379,24 @@ fn fingertips(
     let keep = |q: (i32, i32)| -> bool {
         let (dx, dy) = (q.0 as f64 - pc.cx, q.1 as f64 - pc.cy);
         let d = (dx * dx + dy * dy).sqrt();
-        d <= p.arm_circle * pc.r
-            && d >= p.min_tip_radii * pc.r
-            && (dx * wd[0] + dy * wd[1]) / d.max(1e-9) >= cos_max
+        let in_cone = match arm3 {
+            Some(a) => {
+                let t = tip_3d(
+                    frame,
+                    k,
+                    p,
+                    roi,
+                    sh.mask,
+                    (q.0 as f64, q.1 as f64),
+                    (pc.cx, pc.cy),
+                );
+                let v = [t[0] - palm_p[0], t[1] - palm_p[1], t[2] - palm_p[2]];
+                let l = dist3(t, palm_p).max(1e-9);
+                (v[0] * a[0] + v[1] * a[1] + v[2] * a[2]) / l >= cos_max
+            }
+            None => (dx * wd[0] + dy * wd[1]) / d.max(1e-9) >= cos_max,
+        };
+        d <= p.arm_circle * pc.r && d >= p.min_tip_radii * pc.r && in_cone
     };
     let hull = convex_hull(local);
     let mut candidates = Vec::new();
@@ -285,8 +480,9 @@ pub(super) fn tip_3d(
     for y in (ty - 2.0).floor().max(0.0) as usize..=((ty + 2.0).ceil() as usize).min(roi.h - 1) {
         for x in (tx - 2.0).floor().max(0.0) as usize..=((tx + 2.0).ceil() as usize).min(roi.w - 1)
         {
-            if mask[y * roi.w + x] {
-                ds.push(frame.depth[(roi.y0 + y) * w + roi.x0 + x]);
+            let d = frame.depth[(roi.y0 + y) * w + roi.x0 + x];
+            if mask[y * roi.w + x] && d > 0 {
+                ds.push(d);
             }
         }
     }
@@ -349,4 +545,116 @@ mod tests {
             .collect();
         assert!(angle_at(&needle, 9, 4) < 20.0);
     }
+}
+
+/// A reaching finger's tip is at least this far from the palm centre, metres: an index finger
+/// of the smallest adult hands reaches about 10.7 cm, the curled fingers of a fist at most
+/// about 7.7 cm (the hand model's proportions over hand lengths of 16–21 cm).
+pub const MIN_REACH_M: f64 = 0.09;
+
+fn dist3(a: [f64; 3], b: [f64; 3]) -> f64 {
+    ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
+}
+
+fn unit3(v: [f64; 3]) -> Option<[f64; 3]> {
+    let l = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+    (l > 1e-9).then(|| [v[0] / l, v[1] / l, v[2] / l])
+}
+
+/// Fingers that reach out in 3D: mask pixels at least [`HandParams::reach_radii`] palm radii
+/// (3D, `r3` metres) from the palm centre, not deeper than the palm by more than 2 cm (a mixed
+/// pixel between the hand and the background lies deeper, never nearer) and inside the cone
+/// about the forearm (`arm3`, the unit elbow → palm direction in 3D, else `wd` in the image);
+/// each 8-connected group of at least two such pixels that stays inside the ROI is a finger, its
+/// tip the pixel farthest from the palm (a group reaching the ROI's border is the forearm or the
+/// body leaving the hand's square, not a finger ending in it).
+#[allow(clippy::too_many_arguments)]
+fn reaching_tips(
+    frame: &Frame,
+    k: &Intrinsics,
+    p: &HandParams,
+    sh: &Shape,
+    palm: [f64; 3],
+    zp: f64,
+    (pc, wd): (&Circle, [f64; 2]),
+    arm3: Option<[f64; 3]>,
+) -> Vec<Tip> {
+    let (roi, w) = (sh.roi, k.width as usize);
+    let r3 = pc.r * zp / k.fx;
+    let cos_max = p.max_angle_deg.to_radians().cos();
+    let mut far = vec![f64::NAN; roi.w * roi.h];
+    for y in 0..roi.h {
+        for x in 0..roi.w {
+            let li = y * roi.w + x;
+            if !sh.mask[li] {
+                continue;
+            }
+            let d = frame.depth[(roi.y0 + y) * w + roi.x0 + x] as f64 / 1000.0;
+            if d <= 0.0 || d > zp + 0.02 {
+                continue;
+            }
+            let q = k.deproject((roi.x0 + x) as f64, (roi.y0 + y) as f64, d);
+            let v = [q[0] - palm[0], q[1] - palm[1], q[2] - palm[2]];
+            let dist = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+            if dist < (p.reach_radii * r3).max(MIN_REACH_M) {
+                continue;
+            }
+            let in_cone = match arm3 {
+                Some(a) => v[0] * a[0] + v[1] * a[1] + v[2] * a[2] >= cos_max * dist,
+                // In the image (the paper's cone), where the offset is long enough to say.
+                None => {
+                    let (ox, oy) = (x as f64 - pc.cx, y as f64 - pc.cy);
+                    let ol = ox.hypot(oy);
+                    ol <= pc.r || (ox * wd[0] + oy * wd[1]) / ol >= cos_max
+                }
+            };
+            if in_cone {
+                far[li] = dist;
+            }
+        }
+    }
+    // Group the reaching pixels; each group's farthest pixel is a tip.
+    let mut seen = vec![false; far.len()];
+    let mut tips = Vec::new();
+    for start in 0..far.len() {
+        if far[start].is_nan() || seen[start] {
+            continue;
+        }
+        let mut stack = vec![start];
+        seen[start] = true;
+        let (mut best, mut n, mut border) = (start, 0usize, false);
+        while let Some(i) = stack.pop() {
+            n += 1;
+            let (bx, by) = (i % roi.w, i / roi.w);
+            border |= bx == 0 || by == 0 || bx + 1 == roi.w || by + 1 == roi.h;
+            if far[i] > far[best] {
+                best = i;
+            }
+            let (x, y) = ((i % roi.w) as i64, (i / roi.w) as i64);
+            for dy in -1..=1i64 {
+                for dx in -1..=1i64 {
+                    let (xx, yy) = (x + dx, y + dy);
+                    if xx < 0 || yy < 0 || xx as usize >= roi.w || yy as usize >= roi.h {
+                        continue;
+                    }
+                    let j = yy as usize * roi.w + xx as usize;
+                    if !seen[j] && !far[j].is_nan() {
+                        seen[j] = true;
+                        stack.push(j);
+                    }
+                }
+            }
+        }
+        if n >= 2 && !border {
+            let (x, y) = (best % roi.w, best / roi.w);
+            let d = frame.depth[(roi.y0 + y) * w + roi.x0 + x] as f64 / 1000.0;
+            let (u, v) = ((roi.x0 + x) as f64, (roi.y0 + y) as f64);
+            tips.push(Tip {
+                px: [u, v],
+                p: k.deproject(u, v, d),
+                angle_deg: 0.0,
+            });
+        }
+    }
+    tips
 }

@@ -55,6 +55,13 @@ pub struct HandParams {
     pub roi_frac: f64,
     /// Finger radius, metres: the 3D tip is taken this far inside the silhouette.
     pub finger_radius_m: f64,
+    /// A finger extended toward the camera is foreshortened in the image, where k-curvature
+    /// cannot see it; in 3D it still reaches this many (3D) palm radii from the palm centre
+    /// (an index finger about 3.2, the curled fingers of a fist at most about 1.7).
+    pub reach_radii: f64,
+    /// A 2D fingertip whose 3D point lies nearer than this many palm radii to the palm centre
+    /// is a knuckle or a curled finger's edge, not a fingertip.
+    pub min_tip_reach_radii: f64,
     /// Frames a gesture must repeat before it is published.
     pub debounce: usize,
 }
@@ -90,6 +97,8 @@ impl Default for HandParams {
             tip_angle_deg: 70.0,
             roi_frac: 1.5,
             finger_radius_m: 0.008,
+            reach_radii: 2.3,
+            min_tip_reach_radii: 1.6,
             debounce: gesture::DEBOUNCE_FRAMES,
         }
     }
@@ -139,6 +148,50 @@ pub struct HandDetection {
     pub contour: Vec<(i32, i32)>,
     #[serde(skip)]
     pub candidates: Vec<((i32, i32), bool)>,
+    /// The hand's pixels (image indices): what the background model must not learn.
+    #[serde(skip)]
+    pub pixels: Vec<u32>,
+}
+
+/// A hand's pixels lie within this distance of its palm centre, metres: the longest hands
+/// (21 cm) reach about 13 cm from the palm centre to the fingertip; beyond is the forearm or
+/// whatever the mask merged with.
+pub const HAND_EXTENT_M: f64 = 0.15;
+
+/// The pixels (image indices) of the detected hands that a background model must not learn:
+/// each hand's mask pixels within [`HAND_EXTENT_M`] of its palm centre, grown by two pixels
+/// (the mixed pixels along its silhouette). Only hands found at a skeleton's hand joint count:
+/// a skeleton-free blob is the nearest extremity in front of the background, and before there
+/// is a background that can be the bench edge; were it kept out, it would stay a "hand".
+pub fn occluder_pixels(dets: &[HandDetection], depth: &[u16], k: &Intrinsics) -> Vec<u32> {
+    let (w, h) = (k.width as i64, k.height as i64);
+    let mut mark = vec![false; depth.len()];
+    for d in dets.iter().filter(|d| d.source != HandSource::Blob) {
+        for &i in &d.pixels {
+            let Some(&z) = depth.get(i as usize) else {
+                continue;
+            };
+            let (x, y) = ((i as i64 % w), (i as i64 / w));
+            if z > 0 {
+                let q = k.deproject(x as f64, y as f64, z as f64 / 1000.0);
+                let dd = (0..3)
+                    .map(|a| (q[a] - d.palm_p[a]).powi(2))
+                    .sum::<f64>()
+                    .sqrt();
+                if dd > HAND_EXTENT_M {
+                    continue;
+                }
+            }
+            for yy in (y - 2).max(0)..=(y + 2).min(h - 1) {
+                for xx in (x - 2).max(0)..=(x + 2).min(w - 1) {
+                    mark[(yy * w + xx) as usize] = true;
+                }
+            }
+        }
+    }
+    (0..mark.len() as u32)
+        .filter(|&i| mark[i as usize])
+        .collect()
 }
 
 struct Roi {
@@ -187,10 +240,10 @@ pub fn detect_bg(
     out
 }
 
-/// Where the arm comes from: a joint's pixel (the direction is taken to the detected palm centre)
-/// or a direction.
+/// Where the arm comes from: a joint's pixel and 3D position (the direction is taken to the
+/// detected palm centre) or an image direction.
 #[derive(Clone, Copy, Debug)]
 enum WristHint {
-    Point([f64; 2]),
+    Point([f64; 2], [f64; 3]),
     Dir([f64; 2]),
 }

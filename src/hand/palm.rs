@@ -37,23 +37,29 @@ pub fn largest_empty_circle(
     contour: &[(i32, i32)],
     inside: impl Fn(f64, f64) -> bool,
 ) -> Option<Circle> {
-    let t = triangulate(contour)?;
-    let mut best: Option<Circle> = None;
-    for f in t.inner_faces() {
-        let (c, r2) = f.circumcircle();
-        if !(r2.is_finite() && c.x.is_finite() && c.y.is_finite()) {
-            continue;
-        }
-        if best.is_some_and(|b| b.r * b.r >= r2) || !inside(c.x, c.y) {
-            continue;
-        }
-        best = Some(Circle {
-            cx: c.x,
-            cy: c.y,
-            r: r2.sqrt(),
-        });
-    }
-    best
+    empty_circles(contour, inside)
+        .into_iter()
+        .max_by(|a, b| a.r.total_cmp(&b.r))
+}
+
+/// Every empty circle of `contour` centred on a Voronoi vertex inside the mask (`inside`): the
+/// candidates among which [`largest_empty_circle`] takes the largest.
+pub fn empty_circles(contour: &[(i32, i32)], inside: impl Fn(f64, f64) -> bool) -> Vec<Circle> {
+    let Some(t) = triangulate(contour) else {
+        return Vec::new();
+    };
+    t.inner_faces()
+        .filter_map(|f| {
+            let (c, r2) = f.circumcircle();
+            (r2.is_finite() && c.x.is_finite() && c.y.is_finite() && inside(c.x, c.y)).then(|| {
+                Circle {
+                    cx: c.x,
+                    cy: c.y,
+                    r: r2.sqrt(),
+                }
+            })
+        })
+        .collect()
 }
 
 /// Brute force: the mask pixel farthest from every contour point (the maximum of the distance

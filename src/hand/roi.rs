@@ -33,7 +33,10 @@ pub(super) fn detect_at_joint(
     if hu < 0 || hv < 0 || hu >= w || hv >= h {
         return None;
     }
-    let wrist_px = arm.iter().find_map(|j| joint_px(b, j, k)).map(|(wp, _)| wp);
+    let wrist = arm.iter().find_map(|j| {
+        let (px, _) = joint_px(b, j, k)?;
+        Some(WristHint::Point(px, b.tracked(j)?.p))
+    });
     // The hand's depth: the nearest surface around the joint (the joint jitters by centimetres,
     // and the hand is in front of what it points at).
     let r = (0.05 * k.fx / hz).ceil() as i64;
@@ -73,11 +76,17 @@ pub(super) fn detect_at_joint(
         side,
         &roi,
         mask,
-        wrist_px.map(WristHint::Point),
+        wrist,
+        Some((hp, PALM_NEAR_JOINT_M * k.fx / zh)),
     )
 }
 
-/// The 4-connected component of `band` pixels in the ROI nearest to `near` (within `search` px).
+/// The palm's centre lies within this distance of the skeleton's hand joint, metres (the
+/// joint jitters by 1–4 cm and sits between the palm centre and the knuckles).
+pub const PALM_NEAR_JOINT_M: f64 = 0.08;
+
+/// The 4-connected component of `band` pixels in the ROI nearest to `near` (within `search` px),
+/// bridging gaps of up to [`MAX_GAP_PX`] no-data pixels.
 pub(super) fn band_component(
     frame: &Frame,
     k: &Intrinsics,
@@ -113,21 +122,95 @@ pub(super) fn band_component(
         }
     }
     let (sx, sy) = seed?;
+    let nodata = |x: usize, y: usize| frame.depth[(roi.y0 + y) * w + roi.x0 + x] == 0;
     let mut mask = vec![false; roi.w * roi.h];
     let mut stack = vec![(sx, sy)];
     mask[sy * roi.w + sx] = true;
     while let Some((x, y)) = stack.pop() {
         for (dx, dy) in [(-1i64, 0i64), (1, 0), (0, -1), (0, 1)] {
-            let (xx, yy) = (x as i64 + dx, y as i64 + dy);
-            if xx < 0 || yy < 0 || xx as usize >= roi.w || yy as usize >= roi.h {
-                continue;
-            }
-            let (xx, yy) = (xx as usize, yy as usize);
-            if !mask[yy * roi.w + xx] && inb(xx, yy) {
-                mask[yy * roi.w + xx] = true;
-                stack.push((xx, yy));
+            // A step, or a jump over at most MAX_GAP_PX no-data pixels (a structured-light
+            // sensor loses thin fingers in rows), which then join the mask.
+            for jump in 1..=MAX_GAP_PX as i64 + 1 {
+                let (xx, yy) = (x as i64 + dx * jump, y as i64 + dy * jump);
+                if xx < 0 || yy < 0 || xx as usize >= roi.w || yy as usize >= roi.h {
+                    break;
+                }
+                let (xx, yy) = (xx as usize, yy as usize);
+                if inb(xx, yy) {
+                    if !mask[yy * roi.w + xx] {
+                        for g in 1..jump {
+                            let (gx, gy) =
+                                ((x as i64 + dx * g) as usize, (y as i64 + dy * g) as usize);
+                            mask[gy * roi.w + gx] = true;
+                        }
+                        mask[yy * roi.w + xx] = true;
+                        stack.push((xx, yy));
+                    }
+                    break;
+                }
+                if !nodata(xx, yy) {
+                    break;
+                }
             }
         }
     }
     Some(mask)
+}
+
+/// The widest run of no-data pixels the hand's mask bridges, pixels.
+pub const MAX_GAP_PX: usize = 2;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A 28 × 10 hand at 1 m split by a vertical no-data gap of `gap` columns, in front of a
+    /// surface at 1.3 m.
+    fn split(gap: usize) -> (Frame, Intrinsics) {
+        let k = Intrinsics {
+            width: 40,
+            height: 20,
+            fx: 365.0,
+            fy: 365.0,
+            cx: 20.0,
+            cy: 10.0,
+        };
+        let mut depth = vec![1300u16; 40 * 20];
+        for y in 5..15 {
+            for x in 2..30 {
+                depth[y * 40 + x] = if (12..12 + gap).contains(&x) { 0 } else { 1000 };
+            }
+        }
+        (
+            Frame {
+                index: 0,
+                t_ms: 0.0,
+                width: 40,
+                height: 20,
+                depth,
+                bodies: Vec::new(),
+            },
+            k,
+        )
+    }
+
+    #[test]
+    fn the_mask_bridges_narrow_no_data_gaps_only() {
+        let roi = Roi {
+            x0: 0,
+            y0: 0,
+            w: 40,
+            h: 20,
+        };
+        let band = |_: usize, d: u16| d > 0 && d < 1100;
+        for gap in 1..=MAX_GAP_PX + 2 {
+            let (f, k) = split(gap);
+            let m = band_component(&f, &k, &roi, band, (5, 10), 3).unwrap();
+            let far_side = m[10 * 40 + 25];
+            assert_eq!(far_side, gap <= MAX_GAP_PX, "gap of {gap} px");
+            // The bridged pixels join the mask; the background never does.
+            assert_eq!(m[10 * 40 + 12], gap <= MAX_GAP_PX, "gap of {gap} px");
+            assert!(!m[2 * 40 + 5] && !m[10 * 40 + 35]);
+        }
+    }
 }

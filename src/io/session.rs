@@ -61,6 +61,14 @@ pub struct TruthHand {
     /// True when the fingertip is not hidden from the camera by other geometry.
     #[serde(default)]
     pub tip_visible: bool,
+    /// True when the camera sees the hand at its palm centre (not hidden behind an object or
+    /// the body); recordings from before this field count as seen.
+    #[serde(default = "seen")]
+    pub hand_visible: bool,
+}
+
+fn seen() -> bool {
+    true
 }
 
 /// Ground truth of one frame.

@@ -19,7 +19,10 @@
 //!   Kinect v1's 640×480, f = 525 px with the structured-light model.
 //! - **Pointing style**: touching the face with the finger at 20–90° to it, or hovering
 //!   2–40 cm away with the hand above the navel (the pointing ray). A touch whose hand would be
-//!   below the navel becomes a hover from above (what an operator does when the gate pauses).
+//!   below the navel becomes a hover from above (what an operator does when the gate pauses)
+//!   one time in four; otherwise the draw is redrawn. Half the draws are touches, and these take
+//!   the upper part of the ranges (bench 0.95–1.10 m, carton height 20–35 cm, stature
+//!   1.55–1.80 m), so that touches, which need a face high enough, are not rare.
 //! - **Handedness**: one operator in four points with the left hand.
 //! - **Skeleton**: hand joint jitter σ 1–4 cm (Kinect v2 hand joints jitter by centimetres,
 //!   Otte et al., "Accuracy and reliability of the Kinect v2 for ... ", PLoS ONE 2016); tracking
@@ -29,6 +32,11 @@
 //! - **Timeline**: hands down for 0.4–1.0 s first, or (one in three) raised from the start, so
 //!   that no hands-down background exists before teaching; point 1.0–1.4 s, fist 0.6–0.9 s per
 //!   face.
+//!
+//! A draw is rejected (and the seed's next draw taken) where the operator could not do the
+//! teach-in: a target out of reach, a target or the pointing fingertip hidden from the camera,
+//! or a joint the safety gate reads leaving the image (the gate, failing closed, would hold the
+//! teach-in paused; an operator is told to stand in view).
 
 use super::config::{
     CameraConfig, HandKey, Keyframe, Material, NoiseConfig, ObjectConfig, OperatorConfig,
@@ -235,6 +243,7 @@ fn pointing_key(
     navel_z: f64,
     finger_radius: f64,
     hand_length: f64,
+    touch_may_hover: bool,
 ) -> Option<(HandKey, PointingStyle)> {
     let palm_back = 0.13 * hand_length / super::operator::HAND_LENGTH_M;
     let key = |dir: DVec3, standoff: f64| HandKey {
@@ -256,6 +265,9 @@ fn pointing_key(
         let palm = target - dir * (palm_back + finger_radius);
         if palm.z > navel_z + 0.05 && (palm - shoulder).length() < 0.75 {
             return Some((key(dir, finger_radius), PointingStyle::Touch));
+        }
+        if !touch_may_hover {
+            return None;
         }
     }
     // Hover: from above the navel, along a line between the shoulder's and the face's.
@@ -315,7 +327,14 @@ pub fn generate(seed: u64) -> RandomScene {
 fn try_generate(seed: u64, attempt: u64) -> Option<RandomScene> {
     let mut d = Draw(Rng::new(&[seed, attempt, 0x5EED]));
     // Bench and workpiece (world: z up; the workpiece at the origin).
-    let bench_h = d.u(0.70, 1.10);
+    // A touch needs the hand above the navel at the face: touch scenes take the upper part of
+    // the bench, workpiece and (below) stature ranges.
+    let touch = d.chance(0.5);
+    let bench_h = if touch {
+        d.u(0.95, 1.10)
+    } else {
+        d.u(0.70, 1.10)
+    };
     let material = d.pick(&[
         "cardboard",
         "cardboard",
@@ -327,7 +346,15 @@ fn try_generate(seed: u64, attempt: u64) -> Option<RandomScene> {
     let size = if angle_profile {
         DVec3::new(d.u(0.30, 0.45), d.u(0.12, 0.18), d.u(0.10, 0.15))
     } else {
-        DVec3::new(d.u(0.20, 0.45), d.u(0.15, 0.35), d.u(0.10, 0.35))
+        DVec3::new(
+            d.u(0.20, 0.45),
+            d.u(0.15, 0.35),
+            if touch {
+                d.u(0.2, 0.35)
+            } else {
+                d.u(0.10, 0.35)
+            },
+        )
     };
     // Camera: in front (−y) of the workpiece within ±25°, looking down at it.
     let az = d.u(-25.0, 25.0).to_radians();
@@ -423,7 +450,11 @@ fn try_generate(seed: u64, attempt: u64) -> Option<RandomScene> {
         (faces, targets, normals)
     };
     // Operator.
-    let height = d.u(1.55, 1.95);
+    let height = if touch {
+        d.u(1.55, 1.80)
+    } else {
+        d.u(1.55, 1.95)
+    };
     let k = height / 1.78;
     let hand_length = d.u(0.16, 0.21);
     let palm_width = d.u(0.07, 0.095);
@@ -468,11 +499,14 @@ fn try_generate(seed: u64, attempt: u64) -> Option<RandomScene> {
             return None;
         }
     }
-    let style = if d.chance(0.5) {
+    let style = if touch {
         PointingStyle::Touch
     } else {
         PointingStyle::Hover
     };
+    // A touch the operator cannot make above the navel becomes a hover one time in four; else
+    // the draw is redrawn, so that touches are not rare (they need a high face).
+    let touch_may_hover = d.chance(0.25);
     let mut keys_point = Vec::new();
     let mut styles = [style; 2];
     for i in 0..2 {
@@ -485,6 +519,7 @@ fn try_generate(seed: u64, attempt: u64) -> Option<RandomScene> {
             navel_z,
             finger_radius,
             hand_length,
+            touch_may_hover,
         )?;
         styles[i] = st;
         keys_point.push(key);
@@ -521,10 +556,13 @@ fn try_generate(seed: u64, attempt: u64) -> Option<RandomScene> {
         t += d.u(0.2, 0.5);
         push(t, held("fist"), held("fist"));
     }
+    let mut holds = Vec::new();
     for kp in keys_point {
         t += d.u(0.4, 0.7);
         push(t, kp, held("fist"));
-        t += d.u(1.0, 1.4);
+        let hold = d.u(1.0, 1.4);
+        holds.push(t + hold * 0.5);
+        t += hold;
         push(t, held("fist"), held("fist"));
         t += d.u(0.6, 0.9);
         push(t, held("fist"), held("fist"));
@@ -633,6 +671,49 @@ fn try_generate(seed: u64, attempt: u64) -> Option<RandomScene> {
         return None;
     }
     scene.true_edge()?;
+    // An operator stands where the camera sees the joints the safety gate reads.
+    if scene
+        .joint_out_of_view(&crate::teach::GATE_JOINTS, 0.1, 6.0)
+        .is_some()
+    {
+        return None;
+    }
+    // A person points where the camera sees the fingertip, at faces the camera sees: the
+    // fingertip visible in the middle of each hold, each target visible at the start.
+    let mut scene = scene;
+    let side = if left_handed { "left" } else { "right" };
+    for h in &holds {
+        let rf = scene.render((h * 30.0).round() as usize);
+        if !rf
+            .truth
+            .hands
+            .iter()
+            .any(|th| th.side == side && th.tip_visible)
+        {
+            return None;
+        }
+    }
+    let first = scene.render(0);
+    for tg in &targets {
+        let c = scene.to_camera(*tg);
+        let Some([u, v]) = scene.intrinsics.project(c.to_array()) else {
+            return None;
+        };
+        let (x, y) = (u.round() as i64, v.round() as i64);
+        let (w, hh) = (
+            scene.intrinsics.width as i64,
+            scene.intrinsics.height as i64,
+        );
+        if x < 0 || y < 0 || x >= w || y >= hh {
+            return None;
+        }
+        let i = (y * w + x) as usize;
+        if !matches!(first.kinds[i], super::render::HitKind::Object(_))
+            || (first.clean_m[i] as f64 - c.z).abs() > 0.02
+        {
+            return None;
+        }
+    }
     Some(RandomScene {
         seed,
         cfg,
@@ -643,4 +724,92 @@ fn try_generate(seed: u64, attempt: u64) -> Option<RandomScene> {
         concave,
         raised_from_start,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Every draw of a range of seeds lies inside the documented ranges, writes a scene file
+    /// that loads back to the same scene, and the seeds together cover every sensor, both
+    /// pointing styles, both hands and both edge kinds (the evaluation's rows are not empty).
+    #[test]
+    fn draws_stay_in_the_documented_ranges_and_cover_every_kind() {
+        let mut sensors = std::collections::BTreeSet::new();
+        let (mut touch, mut hover, mut left, mut concave) = (0, 0, 0, 0);
+        let n = 30;
+        for seed in 0..n {
+            let r = generate(seed);
+            let op = r
+                .cfg
+                .operator
+                .as_ref()
+                .expect("a randomized scene has an operator");
+            assert!(
+                (1.55..=1.95).contains(&op.height),
+                "seed {seed}: stature {}",
+                op.height
+            );
+            assert!((0.16..=0.21).contains(&op.hand_length), "seed {seed}");
+            assert!((0.07..=0.095).contains(&op.palm_width), "seed {seed}");
+            assert!((0.007..=0.010).contains(&op.finger_radius), "seed {seed}");
+            let cam = DVec3::from_array(r.cfg.camera.position);
+            let foot = DVec3::new(op.position[0], op.position[1], 1.2 * op.height / 1.78);
+            let d = (cam - foot).length();
+            assert!(
+                (1.2..=3.0).contains(&d),
+                "seed {seed}: operator {d:.2} m from the camera"
+            );
+            // 1.2–2.3 m, raised where needed to stay 30 cm above the workpiece.
+            assert!(cam.z >= 1.2, "seed {seed}: camera {:.2} m high", cam.z);
+            let nz = &r.cfg.noise;
+            assert!((0.8..=1.5).contains(&nz.axial_scale), "seed {seed}");
+            assert!((0.01..=0.04).contains(&nz.hand_jitter_m), "seed {seed}");
+            assert_eq!(nz.model, r.sensor);
+            r.cfg
+                .validate()
+                .unwrap_or_else(|e| panic!("seed {seed}: {e}"));
+            let back = super::super::Scene::from_toml(&r.toml(), std::path::Path::new("r.toml"))
+                .unwrap_or_else(|e| panic!("seed {seed}: the scene file does not load: {e}"));
+            assert_eq!(
+                toml::to_string(&back.cfg).unwrap(),
+                toml::to_string(&r.cfg).unwrap(),
+                "seed {seed}: the scene file is not the drawn scene"
+            );
+            sensors.insert(r.sensor.name());
+            for s in r.styles {
+                match s {
+                    PointingStyle::Touch => touch += 1,
+                    PointingStyle::Hover => hover += 1,
+                }
+            }
+            left += r.left_handed as usize;
+            concave += r.concave as usize;
+        }
+        assert_eq!(
+            sensors.len(),
+            SensorModel::ALL.len(),
+            "sensors drawn: {sensors:?}"
+        );
+        // Half the draws are touches; infeasible touches become hovers or are redrawn.
+        assert!(
+            touch >= 2 * n as usize / 6,
+            "{touch} touches in {} confirmations",
+            2 * n
+        );
+        assert!(
+            hover >= 2 * n as usize / 6,
+            "{hover} hovers in {} confirmations",
+            2 * n
+        );
+        // One operator in four is left-handed; 30 % of boxes and every angle are concave.
+        assert!((2..=15).contains(&left), "{left} of {n} left-handed");
+        assert!((5..=25).contains(&concave), "{concave} of {n} concave");
+    }
+
+    #[test]
+    fn a_seed_always_gives_the_same_scene() {
+        assert_eq!(generate(11).toml(), generate(11).toml());
+        assert_ne!(generate(11).toml(), generate(12).toml());
+    }
 }

@@ -352,6 +352,34 @@ impl Scene {
 impl Scene {
     /// How far the operator's arms fall short of the timeline's hand targets, metres (the
     /// largest over every keyframe; 0 when every target is reachable).
+    /// The first time (seconds, sampled every `step_s`) at which one of `joints` projects
+    /// outside the image with a `margin_px` border, or lies nearer than the range: a tracker
+    /// loses a joint out of view, and the safety gate then holds the teach-in paused.
+    pub fn joint_out_of_view(&self, joints: &[&str], step_s: f64, margin_px: f64) -> Option<f64> {
+        let op = self.cfg.operator.as_ref()?;
+        let k = self.intrinsics;
+        let n = (self.cfg.duration_s / step_s.max(1e-3)).ceil() as usize;
+        (0..=n).map(|i| i as f64 * step_s).find(|&t| {
+            let pose = operator::pose(op, t, self.cam);
+            pose.joints
+                .iter()
+                .filter(|(name, _)| joints.contains(name))
+                .any(|(_, pw)| {
+                    let c = self.to_camera(*pw);
+                    match k.project(c.to_array()) {
+                        Some([u, v]) => {
+                            c.z <= self.cfg.camera.range_m[0]
+                                || u < margin_px
+                                || v < margin_px
+                                || u > k.width as f64 - 1.0 - margin_px
+                                || v > k.height as f64 - 1.0 - margin_px
+                        }
+                        None => true,
+                    }
+                })
+        })
+    }
+
     pub fn max_reach_shortfall(&self) -> f64 {
         let Some(op) = &self.cfg.operator else {
             return 0.0;

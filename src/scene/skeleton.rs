@@ -85,6 +85,14 @@ impl Scene {
                 matches!(self.hit[idx].1, HitKind::Hand(s) if s == hp.side)
                     && (self.zbuf[idx] - th.tip[2]).abs() < 0.03
             };
+            let [cu, cv] = k
+                .project(th.palm)
+                .map(|p| [p[0].round(), p[1].round()])
+                .unwrap_or([-1.0, -1.0]);
+            th.hand_visible = cu >= 0.0 && cv >= 0.0 && (cu as usize) < w && (cv as usize) < h && {
+                let idx = cv as usize * w + cu as usize;
+                matches!(self.hit[idx].1, HitKind::Hand(s) if s == hp.side)
+            };
             hands.push(th);
         }
         (bodies, hands)

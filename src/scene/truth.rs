@@ -150,6 +150,7 @@ impl Scene {
             palm: self.to_camera(hp.palm).to_array(),
             raised: hp.palm.z > spine_mid_z,
             tip_visible: false,
+            hand_visible: false,
         }
     }
 }

@@ -200,7 +200,9 @@ pub struct StateMachine {
     menu_tile: usize,
     deb: Debouncer,
     last: Option<Gesture>,
-    last_tip: Option<([f64; 2], [f64; 3], [f64; 3])>,
+    /// The pointing tips (pixel, 3D tip, palm) of the frames that read `point` while `point` was
+    /// published, newest last, at most [`TIP_HISTORY`].
+    tips: std::collections::VecDeque<([f64; 2], [f64; 3], [f64; 3])>,
     jogging: bool,
     pub planes_saved: usize,
     pub events: Vec<Event>,
@@ -221,7 +223,7 @@ impl StateMachine {
             menu_tile: 0,
             deb: Debouncer::new(p.debounce),
             last: None,
-            last_tip: None,
+            tips: std::collections::VecDeque::new(),
             jogging: false,
             planes_saved: 0,
             events: Vec::new(),
@@ -278,6 +280,7 @@ impl StateMachine {
             // Nothing counts while paused: the gesture history restarts when the hands come up.
             self.deb = Debouncer::new(self.p.debounce);
             self.last = None;
+            self.tips.clear();
             return actions;
         }
         if self.paused {
@@ -293,11 +296,18 @@ impl StateMachine {
         if let Some(h) = hand {
             if g == Some(Gesture::Point) && h.raw == Some(Gesture::Point) {
                 if let Some(tip) = h.pointing {
-                    self.last_tip = Some((tip.px, tip.p, h.palm_p));
+                    if self.tips.len() == TIP_HISTORY {
+                        self.tips.pop_front();
+                    }
+                    self.tips.push_back((tip.px, tip.p, h.palm_p));
                 }
             }
         }
         if g != self.last {
+            if g == Some(Gesture::Point) {
+                // A new pointing: its tips alone pick the seed.
+                self.tips.clear();
+            }
             self.event(t, "gesture", serde_json::json!({"gesture": g}));
             let prev = self.last;
             self.last = g;
@@ -362,7 +372,9 @@ impl StateMachine {
             Some(Gesture::Fist)
                 if self.mode == Mode::TeachPoints && prev == Some(Gesture::Point) =>
             {
-                if let Some((tip_px, tip_p, ray_from)) = self.last_tip.take() {
+                let steady = steady_tip(&self.tips);
+                self.tips.clear();
+                if let Some((tip_px, tip_p, ray_from)) = steady {
                     actions.push(Action::SavePlane {
                         tip_px,
                         tip_p,
@@ -388,6 +400,25 @@ impl StateMachine {
             _ => {}
         }
     }
+}
+
+/// Pointing frames kept for the seed (0.5 s at 30 frames/s).
+pub const TIP_HISTORY: usize = 15;
+
+/// The steady tip of a pointing: the medoid (the tip with the least summed 3D distance to the
+/// others) of the last [`TIP_HISTORY`] pointing frames. The frames as the hand closes into the
+/// confirming fist still read `point` for a few frames with the tip on a curling finger or a
+/// knuckle; the medoid is one of the steady frames while they are the majority.
+pub fn steady_tip(
+    tips: &std::collections::VecDeque<([f64; 2], [f64; 3], [f64; 3])>,
+) -> Option<([f64; 2], [f64; 3], [f64; 3])> {
+    let d = |a: [f64; 3], b: [f64; 3]| {
+        ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
+    };
+    let cost = |t: &([f64; 2], [f64; 3], [f64; 3])| tips.iter().map(|u| d(t.1, u.1)).sum::<f64>();
+    tips.iter()
+        .copied()
+        .min_by(|a, b| cost(a).total_cmp(&cost(b)))
 }
 
 /// The hand's in-image direction (palm centre → pointing tip, or the wrist axis), radians.

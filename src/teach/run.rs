@@ -176,29 +176,11 @@ impl Teacher {
         let bg = (self.bg.frames() > 0).then_some(&self.bg);
         let dets = detect_bg(f, &self.k, &self.o.hand, bg);
         let primary = self.hands.choose(&dets);
-        if std::env::var_os("POINTPATH_DEBUG").is_some() {
-            eprintln!(
-                "DBG frame {} dets {:?} primary {:?}",
-                f.index,
-                dets.iter()
-                    .map(|d| (
-                        d.source,
-                        d.raw,
-                        d.tips.len(),
-                        d.palm.r as i32,
-                        d.palm.cx as i32,
-                        d.palm.cy as i32
-                    ))
-                    .collect::<Vec<_>>(),
-                primary.map(|d| (
-                    d.source,
-                    d.raw,
-                    d.pointing.map(|t| [t.px[0] as i32, t.px[1] as i32])
-                ))
-            );
-        }
         let actions = self.sm.step(f, primary, self.k.width);
-        self.bg.push(&f.depth);
+        self.bg.push_except(
+            &f.depth,
+            &crate::hand::occluder_pixels(&dets, &f.depth, &self.k),
+        );
         for a in actions {
             self.act(f.t_ms, a)?;
         }
