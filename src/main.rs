@@ -69,6 +69,23 @@ enum Cmd {
         /// open, pistol, rock), so a left-handed operator needs no setting.
         #[arg(long, value_enum, default_value = "auto")]
         hand: pointpath::teach::hands::HandChoice,
+        /// Teach live from a `pointpath-stream/1` stream (see `pointpath stream`): HOST:PORT to
+        /// listen on for one sender, or `-` for standard input. Not with INPUT.
+        #[arg(long)]
+        listen: Option<String>,
+    },
+    /// Send a recording or scene as a `pointpath-stream/1` live stream (to `teach --listen`).
+    Stream {
+        /// A session directory, folder of depth PNGs, or a scene file/name.
+        input: String,
+        #[command(flatten)]
+        args: InputArgs,
+        /// HOST:PORT of a `pointpath teach --listen`, or `-` for standard output.
+        #[arg(long)]
+        to: String,
+        /// Send each frame at its timestamp (else as fast as the receiver takes them).
+        #[arg(long)]
+        realtime: bool,
     },
     /// Render a scene file (or built-in scene name) into a session directory with ground truth.
     Render {
@@ -403,6 +420,7 @@ fn run() -> Result<Option<CliError>, CliError> {
             seed,
             no_skeleton,
             hand,
+            listen,
         } => {
             let opts = cli::TeachCli {
                 input,
@@ -416,11 +434,20 @@ fn run() -> Result<Option<CliError>, CliError> {
                 seed,
                 no_skeleton,
                 hand,
+                listen,
                 progress: tty,
             };
             let r = cli::teach(&opts)?;
             print!("{}", r.text);
             return Ok(r.failure);
+        }
+        Cmd::Stream {
+            input,
+            args,
+            to,
+            realtime,
+        } => {
+            eprint!("{}", cli::stream(&input, args.options(), &to, realtime)?);
         }
         Cmd::Calibrate { pairs, out } => {
             print!("{}", cli::calibrate(&pairs, out.as_deref())?);

@@ -124,6 +124,28 @@ fn small_k() -> Intrinsics {
     }
 }
 
+fn stream_seed() -> Vec<u8> {
+    let k = small_k();
+    let mut w = pointpath::io::StreamWriter::new(Vec::new(), k).unwrap();
+    let mut f = Frame {
+        index: 0,
+        t_ms: 0.0,
+        width: 16,
+        height: 12,
+        depth: (0..16 * 12).map(|i| 800 + i as u16).collect(),
+        bodies: Vec::new(),
+    };
+    w.frame(&f).unwrap();
+    f.index = 1;
+    f.t_ms = 33.3;
+    f.bodies = serde_json::from_str(
+        r#"[{"id": 1, "joints": {"HandRight": {"p": [0.1, 0.0, 1.2], "state": "tracked"}}}]"#,
+    )
+    .unwrap();
+    w.frame(&f).unwrap();
+    w.into_inner()
+}
+
 fn png_seed() -> Vec<u8> {
     let d: Vec<u16> = (0..16 * 12).map(|i| 800 + i as u16).collect();
     pointpath::io::png::encode_depth(16, 12, &d).unwrap()
@@ -278,5 +300,18 @@ proptest! {
     #[test]
     fn edge_reference_json_never_panics(b in input(reference_seed())) {
         let _ = pointpath::eval::edges::Reference::parse(Path::new("r.json"), &text(&b));
+    }
+
+    #[test]
+    fn live_stream_never_panics(b in input(stream_seed())) {
+        use pointpath::io::FrameSource;
+        if let Ok(mut s) = pointpath::io::StreamSource::new(&b[..], "stream") {
+            for _ in 0..4 {
+                match s.next_frame() {
+                    Ok(Some(f)) => prop_assert_eq!(f.depth.len(), s.intrinsics().len()),
+                    _ => break,
+                }
+            }
+        }
     }
 }

@@ -12,7 +12,7 @@ mod teach;
 pub use eval::{bench, eval_corners, eval_edges, eval_hand, eval_teach};
 pub use perception::{edge, hand, preprocess};
 pub use robot::{calibrate, program, ProgramCli};
-pub use teach::{teach, teach_run, TeachCli, TeachRun};
+pub use teach::{stream, teach, teach_run, TeachCli, TeachRun};
 
 use crate::io::{self, InputOptions};
 use crate::scene::Scene;

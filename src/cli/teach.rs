@@ -27,6 +27,9 @@ pub struct TeachCli {
     pub no_skeleton: bool,
     /// The hand that gives the gestures.
     pub hand: crate::teach::hands::HandChoice,
+    /// Teach from a live `pointpath-stream/1` stream instead: `HOST:PORT` to listen on (one
+    /// sender), or `-` for standard input.
+    pub listen: Option<String>,
     pub progress: bool,
 }
 
@@ -45,6 +48,7 @@ impl TeachCli {
             seed: None,
             no_skeleton: false,
             hand: crate::teach::hands::HandChoice::Auto,
+            listen: None,
             progress: false,
         }
     }
@@ -71,6 +75,32 @@ pub fn teach_run(o: &TeachCli) -> Result<TeachRun, CliError> {
         opts.teach.gate = crate::teach::GateMode::Off;
     }
     opts.hand_choice = o.hand;
+    if let Some(addr) = &o.listen {
+        if o.input.is_some() {
+            return Err(CliError::Usage(
+                "give either an INPUT or --listen, not both".into(),
+            ));
+        }
+        let bar = progress(0, o.progress, "teaching");
+        let (result, stopped) = if addr == "-" {
+            let mut src = crate::io::StreamSource::new(std::io::stdin().lock(), "standard input")?;
+            run_source(&mut src, opts, o.no_skeleton, ctx, &bar)?
+        } else {
+            let (conn, peer) = accept_one(addr)?;
+            let mut src = crate::io::StreamSource::new(
+                std::io::BufReader::new(conn),
+                &format!("stream from {peer}"),
+            )?;
+            run_source(&mut src, opts, o.no_skeleton, ctx, &bar)?
+        };
+        bar.finish_and_clear();
+        return Ok(TeachRun {
+            result,
+            truth: None,
+            name: format!("live stream ({addr})"),
+            stopped,
+        });
+    }
     let spec = o.input.clone().unwrap_or_else(|| "cardboard_box".into());
     if is_recording(&spec) {
         let p = Path::new(&spec);
@@ -109,6 +139,36 @@ pub fn teach_run(o: &TeachCli) -> Result<TeachRun, CliError> {
             name,
             stopped,
         })
+    }
+}
+
+/// Listens on `addr` (HOST:PORT) and accepts one sender (waits up to 60 s).
+fn accept_one(addr: &str) -> Result<(std::net::TcpStream, std::net::SocketAddr), CliError> {
+    let l = std::net::TcpListener::bind(addr)
+        .map_err(|e| CliError::Usage(format!("--listen {addr}: cannot listen there: {e}")))?;
+    l.set_nonblocking(true)
+        .map_err(|e| CliError::Usage(format!("--listen {addr}: {e}")))?;
+    let t0 = std::time::Instant::now();
+    loop {
+        match l.accept() {
+            Ok((c, peer)) => {
+                c.set_nonblocking(false)
+                    .map_err(|e| CliError::Usage(format!("--listen {addr}: {e}")))?;
+                // A sender that stops mid-frame ends the teach-in with an error, not a hang.
+                c.set_read_timeout(Some(std::time::Duration::from_secs(10)))
+                    .map_err(|e| CliError::Usage(format!("--listen {addr}: {e}")))?;
+                return Ok((c, peer));
+            }
+            Err(e) if e.kind() == std::io::ErrorKind::WouldBlock => {
+                if t0.elapsed() > std::time::Duration::from_secs(60) {
+                    return Err(CliError::Usage(format!(
+                        "--listen {addr}: no sender connected within 60 s"
+                    )));
+                }
+                std::thread::sleep(std::time::Duration::from_millis(20));
+            }
+            Err(e) => return Err(CliError::Usage(format!("--listen {addr}: {e}"))),
+        }
     }
 }
 
@@ -204,4 +264,64 @@ pub fn teach(o: &TeachCli) -> Result<Report, CliError> {
         }
     }
     Ok(Report { text: s, failure })
+}
+
+/// `pointpath stream`: sends a recording (or a rendered scene) as a `pointpath-stream/1`
+/// stream to `to` (`HOST:PORT`, or `-` for standard output), at its timestamps with
+/// `realtime`. Returns a one-line summary.
+pub fn stream(
+    spec: &str,
+    input_opts: InputOptions,
+    to: &str,
+    realtime: bool,
+) -> Result<String, CliError> {
+    if is_recording(spec) {
+        let mut src = InputSource::new(Input::open(Path::new(spec), input_opts)?)?;
+        send_stream(&mut src, to, realtime)
+    } else {
+        let mut scene = open_scene(spec)?;
+        let mut src = crate::scene::record::SceneSource::new(&mut scene);
+        send_stream(&mut src, to, realtime)
+    }
+}
+
+fn send_stream(
+    src: &mut dyn crate::io::FrameSource,
+    to: &str,
+    realtime: bool,
+) -> Result<String, CliError> {
+    let out: Box<dyn std::io::Write> = if to == "-" {
+        Box::new(std::io::BufWriter::new(std::io::stdout().lock()))
+    } else {
+        use std::net::ToSocketAddrs;
+        let addr = to
+            .to_socket_addrs()
+            .map_err(|e| CliError::Usage(format!("--to {to}: {e}")))?
+            .next()
+            .ok_or_else(|| CliError::Usage(format!("--to {to}: no address")))?;
+        let c = std::net::TcpStream::connect_timeout(&addr, std::time::Duration::from_secs(5))
+            .map_err(|e| CliError::Usage(format!("--to {to}: cannot connect: {e}")))?;
+        c.set_nodelay(true).ok();
+        Box::new(c)
+    };
+    let send_err = |e: std::io::Error| CliError::Usage(format!("--to {to}: sending stopped: {e}"));
+    let mut w = crate::io::StreamWriter::new(out, src.intrinsics()).map_err(send_err)?;
+    let (t0, mut first_ms, mut n) = (std::time::Instant::now(), None, 0usize);
+    while let Some(f) = src.next_frame()? {
+        if realtime {
+            // Each frame leaves at its own timestamp after the first's.
+            let start = *first_ms.get_or_insert(f.t_ms);
+            let due = std::time::Duration::from_secs_f64(((f.t_ms - start) / 1000.0).max(0.0));
+            if let Some(wait) = due.checked_sub(t0.elapsed()) {
+                std::thread::sleep(wait);
+            }
+        }
+        w.frame(&f).map_err(send_err)?;
+        n += 1;
+    }
+    Ok(format!(
+        "pointpath stream: sent {n} frames of {} to {to} in {:.1} s\n",
+        src.name(),
+        t0.elapsed().as_secs_f64()
+    ))
 }

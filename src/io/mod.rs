@@ -8,11 +8,13 @@ pub mod pcd;
 pub mod png;
 pub mod session;
 pub mod source;
+pub mod stream;
 
 pub use input::{Input, InputOptions};
 pub use output::Outputs;
 pub use session::{Session, SessionWriter, SESSION_FORMAT};
 pub use source::{FrameSource, InputSource};
+pub use stream::{StreamSource, StreamWriter};
 
 use std::path::{Path, PathBuf};
 

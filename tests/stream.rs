@@ -1,0 +1,106 @@
+//! Live input: a `pointpath-stream/1` stream sent over loopback TCP teaches exactly what the
+//! recording teaches; a sender that stops mid-frame ends the teach-in with a clear error and
+//! keeps what was taught before.
+
+use pointpath::cli::{open_scene, teach_run, TeachCli};
+use pointpath::io::{FrameSource, StreamWriter};
+use pointpath::scene::record::SceneSource;
+use std::io::Write;
+use std::path::PathBuf;
+
+fn free_port() -> u16 {
+    std::net::TcpListener::bind("127.0.0.1:0")
+        .unwrap()
+        .local_addr()
+        .unwrap()
+        .port()
+}
+
+/// Connects to `port` (retrying while the listener starts) and sends `frames` frames of the
+/// scene, then, with `cut`, half of one more frame.
+fn send(port: u16, scene: &str, frames: usize, cut: bool) -> std::thread::JoinHandle<()> {
+    let scene = scene.to_string();
+    std::thread::spawn(move || {
+        let mut s = open_scene(&scene).unwrap();
+        let mut src = SceneSource::new(&mut s);
+        let conn = (0..200)
+            .find_map(|_| {
+                std::net::TcpStream::connect(("127.0.0.1", port))
+                    .map_err(|_| std::thread::sleep(std::time::Duration::from_millis(25)))
+                    .ok()
+            })
+            .expect("the listener accepts");
+        let mut w = StreamWriter::new(conn, src.intrinsics()).unwrap();
+        for _ in 0..frames {
+            let Some(f) = src.next_frame().unwrap() else {
+                break;
+            };
+            w.frame(&f).unwrap();
+        }
+        if cut {
+            let mut conn = w.into_inner();
+            conn.write_all(b"PPFR\x05\x00\x00\x00").unwrap();
+            // The sender stops here: the connection closes mid-frame.
+        }
+    })
+}
+
+fn listen_opts(port: u16, dir: &std::path::Path) -> TeachCli {
+    let mut o = TeachCli::new(None, dir.join("out"));
+    o.backend = pointpath::gpu::Backend::Cpu;
+    o.listen = Some(format!("127.0.0.1:{port}"));
+    o
+}
+
+#[test]
+fn a_stream_over_loopback_teaches_what_the_recording_teaches() {
+    let tmp = tempfile::tempdir().unwrap();
+    let port = free_port();
+    let sender = send(port, "cardboard_box", usize::MAX, false);
+    let live = teach_run(&listen_opts(port, tmp.path())).unwrap();
+    sender.join().unwrap();
+    assert!(live.stopped.is_none(), "{:?}", live.stopped);
+    let mut o = TeachCli::new(Some("cardboard_box".into()), PathBuf::from("unused"));
+    o.backend = pointpath::gpu::Backend::Cpu;
+    let rec = teach_run(&o).unwrap();
+    assert_eq!(live.result.frames, rec.result.frames);
+    let ev = |r: &pointpath::teach::run::TeachResult| serde_json::to_string(&r.events).unwrap();
+    assert_eq!(ev(&live.result), ev(&rec.result), "the same events");
+    let (a, b) = (live.result.path.unwrap(), rec.result.path.unwrap());
+    assert_eq!(
+        serde_json::to_string(&a).unwrap(),
+        serde_json::to_string(&b).unwrap(),
+        "the same path"
+    );
+}
+
+#[test]
+fn a_sender_that_stops_mid_frame_gives_a_clear_error_and_keeps_the_frames_before() {
+    let tmp = tempfile::tempdir().unwrap();
+    let port = free_port();
+    let sender = send(port, "cardboard_box", 40, true);
+    let live = teach_run(&listen_opts(port, tmp.path())).unwrap();
+    sender.join().unwrap();
+    assert_eq!(
+        live.result.frames, 40,
+        "the frames before the cut were taught"
+    );
+    let e = live.stopped.expect("the cut is reported").to_string();
+    assert!(
+        e.contains("stream frame 40") && e.contains("cut short"),
+        "{e}"
+    );
+}
+
+#[test]
+fn listen_with_an_input_or_on_a_bad_address_is_a_usage_error() {
+    let tmp = tempfile::tempdir().unwrap();
+    let mut o = listen_opts(free_port(), tmp.path());
+    o.input = Some("cardboard_box".into());
+    let e = teach_run(&o).err().unwrap().to_string();
+    assert!(e.contains("not both"), "{e}");
+    let mut o = listen_opts(0, tmp.path());
+    o.listen = Some("256.1.1.1:99999".into());
+    let e = teach_run(&o).err().unwrap().to_string();
+    assert!(e.contains("cannot listen"), "{e}");
+}
