@@ -73,6 +73,13 @@ enum Cmd {
         /// listen on for one sender, or `-` for standard input. Not with INPUT.
         #[arg(long)]
         listen: Option<String>,
+        /// Write the operator display (depth, hand, gesture, menu tiles, paused banner, planes,
+        /// edge) as PNGs into this folder: every --view-every-th frame and every frame with an
+        /// event.
+        #[arg(long)]
+        view_png: Option<PathBuf>,
+        #[arg(long, default_value = "10")]
+        view_every: usize,
     },
     /// Send a recording or scene as a `pointpath-stream/1` live stream (to `teach --listen`).
     Stream {
@@ -421,6 +428,8 @@ fn run() -> Result<Option<CliError>, CliError> {
             no_skeleton,
             hand,
             listen,
+            view_png,
+            view_every,
         } => {
             let opts = cli::TeachCli {
                 input,
@@ -435,6 +444,8 @@ fn run() -> Result<Option<CliError>, CliError> {
                 no_skeleton,
                 hand,
                 listen,
+                view_png,
+                view_every,
                 progress: tty,
             };
             let r = cli::teach(&opts)?;

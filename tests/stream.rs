@@ -104,3 +104,43 @@ fn listen_with_an_input_or_on_a_bad_address_is_a_usage_error() {
     let e = teach_run(&o).err().unwrap().to_string();
     assert!(e.contains("cannot listen"), "{e}");
 }
+
+/// `teach --view-png`: the display's pictures are written for every frame with an event and
+/// every N-th frame; the first (the engine waits for the hands) shows the paused banner, and
+/// the picture of the edge event is drawn after the edge was found.
+#[test]
+fn view_png_writes_the_display_at_every_event() {
+    use pointpath::viz::display::PAUSED_RGB;
+    let tmp = tempfile::tempdir().unwrap();
+    let mut o = TeachCli::new(Some("cardboard_box".into()), tmp.path().join("out"));
+    o.backend = pointpath::gpu::Backend::Cpu;
+    o.view_png = Some(tmp.path().join("view"));
+    o.view_every = 50;
+    let r = teach_run(&o).unwrap();
+    let mut names: Vec<String> = std::fs::read_dir(tmp.path().join("view"))
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    // Frames 0, 50, 100 and one per frame with events.
+    let event_frames: std::collections::BTreeSet<u64> = r
+        .result
+        .events
+        .iter()
+        .map(|e| (e.t_ms * 30.0 / 1000.0).round() as u64)
+        .collect();
+    for f in event_frames.iter().chain([0u64, 50, 100].iter()) {
+        assert!(
+            names.contains(&format!("{f:06}.png")),
+            "frame {f} in {names:?}"
+        );
+    }
+    let img = image::open(tmp.path().join("view/000000.png"))
+        .unwrap()
+        .to_rgb8();
+    let px = img.get_pixel(img.width() - 3, 2).0;
+    assert_eq!(
+        px, PAUSED_RGB,
+        "the engine waits for the hands at the start"
+    );
+}

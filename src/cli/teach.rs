@@ -30,6 +30,10 @@ pub struct TeachCli {
     /// Teach from a live `pointpath-stream/1` stream instead: `HOST:PORT` to listen on (one
     /// sender), or `-` for standard input.
     pub listen: Option<String>,
+    /// Write the operator display's pictures here (every `view_every`-th frame and every frame
+    /// with an event).
+    pub view_png: Option<PathBuf>,
+    pub view_every: usize,
     pub progress: bool,
 }
 
@@ -49,6 +53,8 @@ impl TeachCli {
             no_skeleton: false,
             hand: crate::teach::hands::HandChoice::Auto,
             listen: None,
+            view_png: None,
+            view_every: 10,
             progress: false,
         }
     }
@@ -75,6 +81,10 @@ pub fn teach_run(o: &TeachCli) -> Result<TeachRun, CliError> {
         opts.teach.gate = crate::teach::GateMode::Off;
     }
     opts.hand_choice = o.hand;
+    if let Some(d) = &o.view_png {
+        std::fs::create_dir_all(d).map_err(|e| crate::io::IoError::os(d, e))?;
+        opts.view_png = Some((d.clone(), o.view_every.max(1)));
+    }
     if let Some(addr) = &o.listen {
         if o.input.is_some() {
             return Err(CliError::Usage(

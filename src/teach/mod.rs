@@ -23,6 +23,14 @@ pub enum Mode {
 impl Mode {
     /// Menu tiles left to right in the image.
     pub const TILES: [Mode; 2] = [Mode::TeachPoints, Mode::MoveRobot];
+
+    /// The tile's label on the operator display.
+    pub fn label(self) -> &'static str {
+        match self {
+            Mode::TeachPoints => "Teach points",
+            Mode::MoveRobot => "Move robot",
+        }
+    }
 }
 
 /// Something that happened, for the operator's log and the JSON output.
@@ -228,6 +236,21 @@ impl StateMachine {
             planes_saved: 0,
             events: Vec::new(),
         }
+    }
+
+    /// The menu tile under the hand while the menu is open (index into [`Mode::TILES`]).
+    pub fn menu_tile(&self) -> Option<usize> {
+        self.menu_open.then_some(self.menu_tile)
+    }
+
+    /// The published (debounced) gesture.
+    pub fn gesture(&self) -> Option<Gesture> {
+        self.last
+    }
+
+    /// True while the hand moves the robot (Move-robot mode, jog gesture held).
+    pub fn jogging(&self) -> bool {
+        self.jogging
     }
 
     pub(crate) fn event(&mut self, t_ms: f64, kind: &str, detail: serde_json::Value) {

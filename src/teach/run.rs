@@ -52,6 +52,9 @@ pub struct TeachOptions {
     pub offset: f64,
     /// Process speed, m/s.
     pub speed: f64,
+    /// Write the operator display's picture of every N-th frame, and of every frame with an
+    /// event, into this folder (`teach --view-png`).
+    pub view_png: Option<(std::path::PathBuf, usize)>,
 }
 
 impl Default for TeachOptions {
@@ -68,6 +71,7 @@ impl Default for TeachOptions {
             calib: None,
             offset: 0.05,
             speed: 0.05,
+            view_png: None,
         }
     }
 }
@@ -120,6 +124,10 @@ pub struct Teacher {
     jog_origin: Option<([f64; 3], f64)>,
     frames: usize,
     loop_s: f64,
+    /// The hand followed in the last frame (kept for the display only).
+    shown_hand: Option<crate::hand::HandDetection>,
+    /// Display pictures written.
+    pub views_written: usize,
     /// URScript `speedl` lines of the jog (one per frame while jogging).
     pub jog_script: Vec<String>,
 }
@@ -156,8 +164,38 @@ impl Teacher {
             jog_origin: None,
             frames: 0,
             loop_s: 0.0,
+            shown_hand: None,
+            views_written: 0,
             jog_script: Vec::new(),
         })
+    }
+
+    /// What the operator display shows now.
+    pub fn display_state(&self) -> crate::viz::display::DisplayState<'_> {
+        crate::viz::display::DisplayState {
+            hand: self.shown_hand.as_ref(),
+            gesture: self.sm.gesture().map(|g| g.name()),
+            mode: self.sm.mode,
+            paused: self
+                .sm
+                .paused
+                .then(|| self.sm.pause_reason.as_deref().unwrap_or("paused")),
+            menu_tile: self.sm.menu_tile(),
+            planes: self
+                .planes
+                .iter()
+                .map(|p| (p.region.mask.as_slice(), p.seed))
+                .collect(),
+            edge: self.edge.as_ref().map(|e| {
+                let s = e.segment(Method::Accurate);
+                (s.start, s.end)
+            }),
+            fps: if self.loop_s > 0.0 {
+                self.frames as f64 / self.loop_s
+            } else {
+                0.0
+            },
+        }
     }
 
     /// Processes one frame.
@@ -176,7 +214,11 @@ impl Teacher {
         let bg = (self.bg.frames() > 0).then_some(&self.bg);
         let dets = detect_bg(f, &self.k, &self.o.hand, bg);
         let primary = self.hands.choose(&dets);
+        let events_before = self.sm.events.len();
         let actions = self.sm.step(f, primary, self.k.width);
+        if self.o.view_png.is_some() {
+            self.shown_hand = primary.cloned();
+        }
         self.bg.push_except(
             &f.depth,
             &crate::hand::occluder_pixels(&dets, &f.depth, &self.k),
@@ -185,6 +227,19 @@ impl Teacher {
             self.act(f.t_ms, a)?;
         }
         self.loop_s += t0.elapsed().as_secs_f64();
+        if let Some((dir, every)) = &self.o.view_png {
+            if f.index as usize % (*every).max(1) == 0 || self.sm.events.len() > events_before {
+                let c = crate::viz::display::draw(f, &self.k, &self.display_state())
+                    .map_err(|m| crate::io::IoError::format(dir, m))?;
+                crate::io::png::write_rgb(
+                    &dir.join(format!("{:06}.png", f.index)),
+                    c.width,
+                    c.height,
+                    &c.rgb,
+                )?;
+                self.views_written += 1;
+            }
+        }
         Ok(())
     }
 

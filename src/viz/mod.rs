@@ -1,5 +1,6 @@
 //! Pictures for people: colourised depth, skeleton and marker drawing into RGB images.
 
+pub mod display;
 pub mod overlay;
 pub mod plot;
 

@@ -3,7 +3,8 @@
 
 use plotters::prelude::*;
 
-fn fonts() {
+/// Registers the embedded font once (before any text is drawn).
+pub fn register_fonts() {
     static ONCE: std::sync::Once = std::sync::Once::new();
     ONCE.call_once(|| {
         let _ = plotters::style::register_font(
@@ -23,7 +24,7 @@ pub fn png(
     h: u32,
     draw: impl FnOnce(&DrawingArea<BitMapBackend, plotters::coord::Shift>) -> Result<(), PlotError>,
 ) -> Result<Vec<u8>, PlotError> {
-    fonts();
+    register_fonts();
     let mut rgb = vec![255u8; (w * h * 3) as usize];
     {
         let root = BitMapBackend::with_buffer(&mut rgb, (w, h)).into_drawing_area();
