@@ -80,6 +80,10 @@ enum Cmd {
         view_png: Option<PathBuf>,
         #[arg(long, default_value = "10")]
         view_every: usize,
+        /// Play the input at its timestamps (as a camera would deliver it): a frame read more
+        /// than one frame period late is dropped and counted.
+        #[arg(long)]
+        realtime: bool,
     },
     /// Send a recording or scene as a `pointpath-stream/1` live stream (to `teach --listen`).
     Stream {
@@ -430,6 +434,7 @@ fn run() -> Result<Option<CliError>, CliError> {
             listen,
             view_png,
             view_every,
+            realtime,
         } => {
             let opts = cli::TeachCli {
                 input,
@@ -446,6 +451,7 @@ fn run() -> Result<Option<CliError>, CliError> {
                 listen,
                 view_png,
                 view_every,
+                realtime,
                 progress: tty,
             };
             let r = cli::teach(&opts)?;

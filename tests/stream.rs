@@ -144,3 +144,74 @@ fn view_png_writes_the_display_at_every_event() {
         "the engine waits for the hands at the start"
     );
 }
+
+/// Frames of a blank 64×48 scene at 30 frames/s; reading each one takes `read_ms`.
+struct Paced {
+    n: u32,
+    next: u32,
+    read_ms: u64,
+}
+
+impl FrameSource for Paced {
+    fn intrinsics(&self) -> pointpath::frame::Intrinsics {
+        pointpath::frame::Intrinsics {
+            width: 64,
+            height: 48,
+            fx: 50.0,
+            fy: 50.0,
+            cx: 32.0,
+            cy: 24.0,
+        }
+    }
+    fn name(&self) -> String {
+        "paced".into()
+    }
+    fn len_hint(&self) -> Option<usize> {
+        Some(self.n as usize)
+    }
+    fn next_frame(&mut self) -> Result<Option<pointpath::frame::Frame>, pointpath::io::IoError> {
+        if self.next == self.n {
+            return Ok(None);
+        }
+        std::thread::sleep(std::time::Duration::from_millis(self.read_ms));
+        self.next += 1;
+        Ok(Some(pointpath::frame::Frame {
+            index: self.next - 1,
+            t_ms: (self.next - 1) as f64 * 1000.0 / 30.0,
+            width: 64,
+            height: 48,
+            depth: vec![1500; 64 * 48],
+            bodies: Vec::new(),
+        }))
+    }
+}
+
+#[test]
+fn realtime_plays_at_the_timestamps_and_drops_what_comes_late() {
+    use pointpath::teach::run::{run_source, TeachOptions};
+    let mut o = TeachOptions::default();
+    o.teach.gate = pointpath::teach::GateMode::Off;
+    o.realtime = true;
+    let bar = indicatif::ProgressBar::hidden();
+    // A source as fast as needed: every frame taught, no sooner than its timestamp.
+    let t0 = std::time::Instant::now();
+    let mut fast = Paced {
+        n: 10,
+        next: 0,
+        read_ms: 0,
+    };
+    let (r, stop) = run_source(&mut fast, o.clone(), true, None, &bar).unwrap();
+    assert!(stop.is_none());
+    assert_eq!((r.frames, r.dropped), (10, 0));
+    assert!(t0.elapsed().as_millis() >= 290, "{:?}", t0.elapsed());
+    // A source that takes 80 ms per frame (2.4 frame periods): late frames are dropped and
+    // counted, never queued; every frame is either taught or dropped.
+    let mut slow = Paced {
+        n: 10,
+        next: 0,
+        read_ms: 80,
+    };
+    let (r, _) = run_source(&mut slow, o, true, None, &bar).unwrap();
+    assert!(r.dropped >= 5, "{} dropped", r.dropped);
+    assert_eq!(r.frames + r.dropped, 10);
+}

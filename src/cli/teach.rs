@@ -34,6 +34,8 @@ pub struct TeachCli {
     /// with an event).
     pub view_png: Option<PathBuf>,
     pub view_every: usize,
+    /// Play the input at its timestamps, dropping late frames.
+    pub realtime: bool,
     pub progress: bool,
 }
 
@@ -55,6 +57,7 @@ impl TeachCli {
             listen: None,
             view_png: None,
             view_every: 10,
+            realtime: false,
             progress: false,
         }
     }
@@ -81,6 +84,7 @@ pub fn teach_run(o: &TeachCli) -> Result<TeachRun, CliError> {
         opts.teach.gate = crate::teach::GateMode::Off;
     }
     opts.hand_choice = o.hand;
+    opts.realtime = o.realtime;
     if let Some(d) = &o.view_png {
         std::fs::create_dir_all(d).map_err(|e| crate::io::IoError::os(d, e))?;
         opts.view_png = Some((d.clone(), o.view_every.max(1)));

@@ -147,6 +147,9 @@ pub fn summary(r: &TeachResult, name: &str) -> (String, Option<String>) {
         r.frames,
         r.frames as f64 / r.loop_s.max(1e-9)
     );
+    if r.dropped > 0 {
+        let _ = writeln!(s, "realtime: {} late frames dropped", r.dropped);
+    }
     s += match r.gate {
         super::GateMode::Skeleton => {
             "safety gate: on (input counts only while both hands are above the navel)\n"

@@ -55,7 +55,14 @@ pub struct TeachOptions {
     /// Write the operator display's picture of every N-th frame, and of every frame with an
     /// event, into this folder (`teach --view-png`).
     pub view_png: Option<(std::path::PathBuf, usize)>,
+    /// Play the source at its timestamps (`teach --realtime`): wait for a frame's time, and
+    /// drop (and count) a frame that is already later than [`LATE_MS`] when it is read.
+    pub realtime: bool,
 }
+
+/// A frame read this much after its timestamp (relative to the first frame's) is dropped under
+/// `realtime`, ms: one frame period at 30 frames/s.
+pub const LATE_MS: f64 = 33.4;
 
 impl Default for TeachOptions {
     fn default() -> Self {
@@ -72,6 +79,7 @@ impl Default for TeachOptions {
             offset: 0.05,
             speed: 0.05,
             view_png: None,
+            realtime: false,
         }
     }
 }
@@ -103,6 +111,8 @@ pub struct TeachResult {
     pub frames: usize,
     /// Wall time of the loop (without reading or rendering frames), seconds.
     pub loop_s: f64,
+    /// Frames dropped as late under `realtime` (they are not in `frames`).
+    pub dropped: usize,
 }
 
 /// Feeds frames to the teach engine. The caller owns frame reading or rendering.
@@ -412,6 +422,7 @@ impl Teacher {
             jog: self.jog,
             frames: self.frames,
             loop_s: self.loop_s,
+            dropped: 0,
         }
     }
 
@@ -436,13 +447,31 @@ pub fn run_source(
     gpu: Option<Arc<crate::gpu::GpuContext>>,
     progress: &indicatif::ProgressBar,
 ) -> Result<(TeachResult, Option<TeachError>), TeachError> {
+    let realtime = o.realtime;
     let mut t = Teacher::new(source.intrinsics(), o, gpu)?;
+    // The clock starts when the first frame arrives, at its timestamp.
+    let (mut clock, mut dropped) = (None::<(std::time::Instant, f64)>, 0usize);
     let stop = loop {
         if let Err(e) = crate::interrupt::check() {
             break Some(e.into());
         }
         match source.next_frame() {
             Ok(Some(mut f)) => {
+                if realtime {
+                    let (t0, first_ms) = *clock.get_or_insert((std::time::Instant::now(), f.t_ms));
+                    let due_ms = f.t_ms - first_ms;
+                    let now_ms = t0.elapsed().as_secs_f64() * 1000.0;
+                    if now_ms > due_ms + LATE_MS {
+                        dropped += 1;
+                        progress.inc(1);
+                        continue;
+                    }
+                    if due_ms > now_ms {
+                        std::thread::sleep(std::time::Duration::from_secs_f64(
+                            (due_ms - now_ms) / 1000.0,
+                        ));
+                    }
+                }
                 if no_skeleton {
                     f.bodies.clear();
                 }
@@ -455,5 +484,7 @@ pub fn run_source(
             Err(e) => break Some(e.into()),
         }
     };
-    Ok((t.finish(), stop))
+    let mut r = t.finish();
+    r.dropped = dropped;
+    Ok((r, stop))
 }
