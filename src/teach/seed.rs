@@ -106,9 +106,9 @@ pub fn choose(
     (tip_px, SeedFrom::Fingertip)
 }
 
-/// The pixel within `radius` of `(u, v)` whose `patch`×`patch` neighbourhood has the most
+/// The valid pixel within `radius` of `(u, v)` whose `patch`×`patch` neighbourhood has the most
 /// coherent valid normals (the length of their mean, times their valid share), preferring the
-/// nearer of equals; `(u, v)` itself when nothing nearby has normals.
+/// nearer of equals; `(u, v)` itself when no pixel nearby is valid (the grower then says so).
 pub fn snap(nf: &NormalFrame, (u, v): (i64, i64), radius: i64, patch: i64) -> (i64, i64) {
     let (w, h) = (nf.k.width as i64, nf.k.height as i64);
     let half = patch / 2;
@@ -135,14 +135,25 @@ pub fn snap(nf: &NormalFrame, (u, v): (i64, i64), radius: i64, patch: i64) -> (i
         let len = (s[0] * s[0] + s[1] * s[1] + s[2] * s[2]).sqrt() / n as f64;
         len * n as f64 / total.max(1) as f64
     };
-    let mut best = ((u, v), score(u, v) + 1e-3);
+    // A seed must itself be a valid pixel (a structured-light sensor leaves holes inside
+    // faces): only valid centres compete; the pointed pixel keeps a small head start.
+    let valid = |cu: i64, cv: i64| nf.normals[(cv * w + cu) as usize][3] > 0.0;
+    let inside = u >= 0 && v >= 0 && u < w && v < h;
+    let mut best = (
+        (u, v),
+        if inside && valid(u, v) {
+            score(u, v) + 1e-3
+        } else {
+            f64::NEG_INFINITY
+        },
+    );
     for dv in -radius..=radius {
         for du in -radius..=radius {
             if du * du + dv * dv > radius * radius {
                 continue;
             }
             let (cu, cv) = (u + du, v + dv);
-            if cu < 0 || cv < 0 || cu >= w || cv >= h {
+            if cu < 0 || cv < 0 || cu >= w || cv >= h || !valid(cu, cv) {
                 continue;
             }
             // A small preference for the pointed pixel itself: 0.2 % coherence per pixel.
@@ -153,4 +164,43 @@ pub fn snap(nf: &NormalFrame, (u, v): (i64, i64), radius: i64, patch: i64) -> (i
         }
     }
     best.0
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A flat wall facing the camera with every third column invalid (a structured-light
+    /// sensor's holes): the snapped seed is always a valid pixel, near the pointed one.
+    #[test]
+    fn a_seed_never_snaps_onto_a_hole() {
+        let k = crate::frame::Intrinsics::centred(40, 30, 100.0);
+        let n = k.len();
+        let mut nf = NormalFrame {
+            k,
+            depth_mm: vec![1000.0; n],
+            vertices: vec![[0.0, 0.0, 1.0, 1.0]; n],
+            normals: vec![[0.0, 0.0, -1.0, 1.0]; n],
+        };
+        for i in 0..n {
+            if i % 40 % 3 == 0 {
+                nf.normals[i][3] = 0.0;
+                nf.depth_mm[i] = 0.0;
+            }
+        }
+        for u in [9i64, 12, 15, 21] {
+            let (su, sv) = snap(&nf, (u, 15), 4, 5);
+            assert!(
+                nf.normals[(sv * 40 + su) as usize][3] > 0.0,
+                "({su}, {sv}) from ({u}, 15)"
+            );
+            assert!(
+                (su - u).abs() <= 1 && sv == 15,
+                "({su}, {sv}) from ({u}, 15)"
+            );
+        }
+        // Nothing valid nearby: the pointed pixel, for the grower to reject by name.
+        nf.normals.iter_mut().for_each(|q| q[3] = 0.0);
+        assert_eq!(snap(&nf, (9, 15), 4, 5), (9, 15));
+    }
 }
