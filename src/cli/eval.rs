@@ -9,6 +9,27 @@ use crate::scene::Scene;
 use std::fmt::Write as _;
 use std::path::Path;
 
+/// Writes an evaluation's JSON document and plot, both or neither (staged, so a failure leaves
+/// no half of them), and notes the plot in `out`.
+fn write_outputs(
+    out: &mut String,
+    json: Option<(&Path, serde_json::Result<String>)>,
+    plot: Option<(&Path, &dyn Fn() -> Result<Vec<u8>, String>)>,
+) -> Result<(), CliError> {
+    let mut o = Outputs::new();
+    if let Some((p, text)) = json {
+        let text = text.map_err(|e| in_file(p, e))?;
+        o.file(p, text.as_bytes())?;
+    }
+    if let Some((p, draw)) = plot {
+        let png = draw().map_err(|e| in_file(p, e))?;
+        o.file(p, &png)?;
+        let _ = writeln!(out, "\nplot: {}", p.display());
+    }
+    o.commit()?;
+    Ok(())
+}
+
 /// `pointpath bench`: the timing table (and JSON rows when asked).
 pub fn bench(
     backend: Backend,
@@ -20,12 +41,9 @@ pub fn bench(
     let bar = progress(0, show, "benchmarking");
     let (text, rows) = crate::eval::bench::report(ctx.as_ref(), iters).map_err(CliError::Usage)?;
     bar.finish_and_clear();
-    if let Some(p) = json {
-        let s = serde_json::to_string_pretty(&rows).map_err(|e| in_file(p, e))?;
-        let mut o = Outputs::new();
-        o.file(p, s.as_bytes())?;
-        o.commit()?;
-    }
+    let mut text = text;
+    let doc = json.map(|p| (p, serde_json::to_string_pretty(&rows)));
+    write_outputs(&mut text, doc, None)?;
     Ok(text)
 }
 
@@ -53,17 +71,9 @@ pub fn eval_corners(
         t0.elapsed().as_secs_f64()
     );
     out += &corners::table(&rows);
-    let mut o = Outputs::new();
-    if let Some(p) = json {
-        let text = serde_json::to_string_pretty(&rows).map_err(|e| in_file(p, e))?;
-        o.file(p, text.as_bytes())?;
-    }
-    if let Some(p) = plot {
-        let png = corners::plot(&rows).map_err(|e| in_file(p, e))?;
-        o.file(p, &png)?;
-        let _ = writeln!(out, "\nplot: {}", p.display());
-    }
-    o.commit()?;
+    let doc = json.map(|p| (p, serde_json::to_string_pretty(&rows)));
+    let draw = || corners::plot(&rows);
+    write_outputs(&mut out, doc, plot.map(|p| (p, &draw as &dyn Fn() -> _)))?;
     Ok(out)
 }
 
@@ -105,17 +115,14 @@ pub fn eval_hand(
     let bar = progress(total as u64, show, "frames");
     let e = crate::eval::hand::run(&loaded, &crate::hand::HandParams::default(), frames, &bar);
     bar.finish_and_clear();
-    if let Some(p) = json {
-        let text = serde_json::to_string_pretty(&e).map_err(|e| in_file(p, e))?;
-        let mut o = Outputs::new();
-        o.file(p, text.as_bytes())?;
-        o.commit()?;
-    }
-    Ok(format!(
+    let mut out = format!(
         "scenes: {}\n{}",
         names.join(", "),
         crate::eval::hand::report(&e)
-    ))
+    );
+    let doc = json.map(|p| (p, serde_json::to_string_pretty(&e)));
+    write_outputs(&mut out, doc, None)?;
+    Ok(out)
 }
 
 /// `pointpath eval edges`: both variants on a reference set, side by side.
@@ -146,13 +153,11 @@ pub fn eval_edges(
         t0.elapsed().as_secs_f64()
     );
     out += &edges::table(&results);
-    if let Some(p) = json {
-        let doc = serde_json::json!({"summary": edges::summarize(&results), "cases": results});
-        let text = serde_json::to_string_pretty(&doc).map_err(|e| in_file(p, e))?;
-        let mut o = Outputs::new();
-        o.file(p, text.as_bytes())?;
-        o.commit()?;
-    }
+    let doc = json.map(|p| {
+        let d = serde_json::json!({"summary": edges::summarize(&results), "cases": results});
+        (p, serde_json::to_string_pretty(&d))
+    });
+    write_outputs(&mut out, doc, None)?;
     Ok(out)
 }
 
@@ -183,17 +188,11 @@ pub fn eval_teach(
         teach::SUCCESS_MM
     );
     out += &teach::table(&cases);
-    let mut o = Outputs::new();
-    if let Some(p) = json {
-        let doc = serde_json::json!({"rows": teach::rows(&cases), "cases": cases});
-        let text = serde_json::to_string_pretty(&doc).map_err(|e| in_file(p, e))?;
-        o.file(p, text.as_bytes())?;
-    }
-    if let Some(p) = plot {
-        let png = teach::plot(&cases).map_err(|e| in_file(p, e))?;
-        o.file(p, &png)?;
-        let _ = writeln!(out, "\nplot: {}", p.display());
-    }
-    o.commit()?;
+    let doc = json.map(|p| {
+        let d = serde_json::json!({"rows": teach::rows(&cases), "cases": cases});
+        (p, serde_json::to_string_pretty(&d))
+    });
+    let draw = || teach::plot(&cases);
+    write_outputs(&mut out, doc, plot.map(|p| (p, &draw as &dyn Fn() -> _)))?;
     Ok(out)
 }

@@ -41,6 +41,8 @@ pub const MAX_BODIES_BYTES: u32 = 1 << 20;
 pub struct StreamWriter<W: Write> {
     out: W,
     k: Intrinsics,
+    /// One frame's bytes, reused from frame to frame.
+    buf: Vec<u8>,
 }
 
 impl<W: Write> StreamWriter<W> {
@@ -51,7 +53,11 @@ impl<W: Write> StreamWriter<W> {
         out.write_all(&STREAM_VERSION.to_le_bytes())?;
         out.write_all(&(head.len() as u32).to_le_bytes())?;
         out.write_all(&head)?;
-        Ok(StreamWriter { out, k })
+        Ok(StreamWriter {
+            out,
+            k,
+            buf: Vec::new(),
+        })
     }
 
     /// Writes one frame (its depth must be the header's size).
@@ -65,7 +71,8 @@ impl<W: Write> StreamWriter<W> {
             )));
         }
         let bodies = serde_json::to_vec(&f.bodies).map_err(std::io::Error::other)?;
-        let mut buf = Vec::with_capacity(24 + f.depth.len() * 2 + bodies.len());
+        let buf = &mut self.buf;
+        buf.clear();
         buf.extend_from_slice(FRAME_MAGIC);
         buf.extend_from_slice(&f.index.to_le_bytes());
         buf.extend_from_slice(&f.t_ms.to_le_bytes());
@@ -75,7 +82,7 @@ impl<W: Write> StreamWriter<W> {
             buf.extend_from_slice(&d.to_le_bytes());
         }
         buf.extend_from_slice(&bodies);
-        self.out.write_all(&buf)?;
+        self.out.write_all(buf)?;
         self.out.flush()
     }
 
@@ -91,6 +98,8 @@ pub struct StreamSource<R: Read> {
     name: String,
     k: Intrinsics,
     frames: usize,
+    /// One frame's payload, reused from frame to frame.
+    raw: Vec<u8>,
 }
 
 /// Reads exactly `buf.len()` bytes; `Ok(false)` when the input ends before the first byte.
@@ -162,6 +171,7 @@ impl<R: Read> StreamSource<R> {
             name: name.to_string(),
             k,
             frames: 0,
+            raw: Vec::new(),
         })
     }
 
@@ -217,8 +227,9 @@ impl<R: Read> FrameSource for StreamSource<R> {
                 "a bodies block of {bodies_bytes} bytes (at most {MAX_BODIES_BYTES})"
             )));
         }
-        let mut raw = vec![0u8; depth_bytes as usize + bodies_bytes as usize];
-        if !read_full(&mut self.input, &mut raw).map_err(|e| err(format!("cut short: {e}")))? {
+        let raw = &mut self.raw;
+        raw.resize(depth_bytes as usize + bodies_bytes as usize, 0);
+        if !read_full(&mut self.input, raw).map_err(|e| err(format!("cut short: {e}")))? {
             return Err(err("the stream ends after the frame's header".into()));
         }
         let depth: Vec<u16> = raw[..depth_bytes as usize]

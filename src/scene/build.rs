@@ -15,23 +15,32 @@ fn yaw(deg: f64) -> DMat3 {
     DMat3::from_rotation_z(deg.to_radians())
 }
 
+/// A box's faces by name, its axis and the side along it (the box's own frame).
+pub(super) const BOX_FACES: [(&str, usize, f64); 6] = [
+    ("right", 0, 1.0),
+    ("left", 0, -1.0),
+    ("back", 1, 1.0),
+    ("front", 1, -1.0),
+    ("top", 2, 1.0),
+    ("bottom", 2, -1.0),
+];
+
+/// The corners of the face of a box (centre `c`, rotation `r`, half sizes `h`) on axis `ax`,
+/// side `sign`, and its outward normal. The corners run first along the next axis
+/// (`(ax + 1) % 3`), then along the one after; their winding is not fixed.
+pub(super) fn box_face(c: DVec3, r: DMat3, h: DVec3, ax: usize, sign: f64) -> ([DVec3; 4], DVec3) {
+    let n = r.col(ax) * sign;
+    let (a1, a2) = ((ax + 1) % 3, (ax + 2) % 3);
+    let fc = c + n * h[ax];
+    let u = r.col(a1) * h[a1];
+    let v = r.col(a2) * h[a2];
+    ([fc - u - v, fc + u - v, fc + u + v, fc - u + v], n)
+}
+
 fn box_faces(c: DVec3, r: DMat3, h: DVec3) -> Vec<(&'static str, Face)> {
     let mut out = Vec::new();
-    let names = [
-        ("right", 0, 1.0),
-        ("left", 0, -1.0),
-        ("back", 1, 1.0),
-        ("front", 1, -1.0),
-        ("top", 2, 1.0),
-        ("bottom", 2, -1.0),
-    ];
-    for (name, ax, sign) in names {
-        let n = r.col(ax) * sign;
-        let (a1, a2) = ((ax + 1) % 3, (ax + 2) % 3);
-        let fc = c + n * h[ax];
-        let u = r.col(a1) * h[a1];
-        let v = r.col(a2) * h[a2];
-        let mut corners = [fc - u - v, fc + u - v, fc + u + v, fc - u + v];
+    for (name, ax, sign) in BOX_FACES {
+        let (mut corners, n) = box_face(c, r, h, ax, sign);
         if (corners[1] - corners[0])
             .cross(corners[2] - corners[1])
             .dot(n)

@@ -191,27 +191,12 @@ struct FaceW {
 
 fn box_faces(centre: DVec3, size: DVec3, yaw_deg: f64) -> Vec<FaceW> {
     let r = glam::DMat3::from_rotation_z(yaw_deg.to_radians());
-    let h = size * 0.5;
-    let names = [
-        ("right", 0, 1.0),
-        ("left", 0, -1.0),
-        ("back", 1, 1.0),
-        ("front", 1, -1.0),
-        ("top", 2, 1.0),
-    ];
-    names
+    super::build::BOX_FACES
         .iter()
+        .filter(|f| f.0 != "bottom")
         .map(|&(name, ax, sign)| {
-            let n = r.col(ax) * sign;
-            let (a1, a2) = ((ax + 1) % 3, (ax + 2) % 3);
-            let fc = centre + n * h[ax];
-            let u = r.col(a1) * h[a1];
-            let v = r.col(a2) * h[a2];
-            FaceW {
-                name,
-                c: [fc - u - v, fc + u - v, fc + u + v, fc - u + v],
-                n,
-            }
+            let (c, n) = super::build::box_face(centre, r, size * 0.5, ax, sign);
+            FaceW { name, c, n }
         })
         .collect()
 }

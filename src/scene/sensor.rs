@@ -6,8 +6,8 @@
 //!   share each covers (Lefloch et al., "Technical foundation and calibration methods for
 //!   time-of-flight cameras", LNCS 8200, 2013, §3 "mixed pixels"). 3×3 sub-rays per pixel.
 //! - **RandomFlying**: flying pixels at a uniformly random depth between the nearer and the
-//!   farther surface, as simpler simulators (and the other renderer of
-//!   `../shared/data/other_renderer`) model them.
+//!   farther surface, as simpler simulators (and the independent renderer of the teach-in the
+//!   project was handed, which is not in this repository) model them.
 //! - **FlyingRemoved**: libfreenect2's edge-aware filter (`filterPixelStage2` of its CPU depth
 //!   processor) zeroes a pixel whose depth is far from both the nearest and the farthest depth
 //!   of its 3×3 neighbourhood: the flying pixels vanish, leaving a one-pixel gap at silhouettes.

@@ -136,8 +136,6 @@ pub struct Teacher {
     loop_s: f64,
     /// The hand followed in the last frame (kept for the display only).
     shown_hand: Option<crate::hand::HandDetection>,
-    /// Display pictures written.
-    pub views_written: usize,
     /// URScript `speedl` lines of the jog (one per frame while jogging).
     pub jog_script: Vec<String>,
 }
@@ -175,7 +173,6 @@ impl Teacher {
             frames: 0,
             loop_s: 0.0,
             shown_hand: None,
-            views_written: 0,
             jog_script: Vec::new(),
         })
     }
@@ -247,7 +244,6 @@ impl Teacher {
                     c.height,
                     &c.rgb,
                 )?;
-                self.views_written += 1;
             }
         }
         Ok(())
