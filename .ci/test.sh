@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # The whole test suite (README's test command). Installs Mesa's software Vulkan driver
-# (lavapipe) when no Vulkan driver is present, then runs every test with cargo-nextest.
+# (lavapipe) when no Vulkan driver is present, and Xvfb, ImageMagick and python3 when missing,
+# then runs every test with cargo-nextest.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -18,6 +19,25 @@ if ! have_vulkan; then
   else
     sudo -n apt-get update -qq && sudo -n apt-get install -y -qq --no-install-recommends mesa-vulkan-drivers libvulkan1 >/dev/null ||
       { echo "test: cannot install lavapipe without root; GPU tests will fail" >&2; }
+  fi
+fi
+
+# The display window's test needs an X server and screenshots (Xvfb, ImageMagick's import,
+# xwininfo); the camera senders' tests need python3.
+need=()
+command -v Xvfb >/dev/null 2>&1 || need+=(xvfb)
+command -v import >/dev/null 2>&1 || need+=(imagemagick)
+command -v xwininfo >/dev/null 2>&1 || need+=(x11-utils)
+command -v python3 >/dev/null 2>&1 || need+=(python3)
+if [ ${#need[@]} -gt 0 ]; then
+  echo "test: installing ${need[*]}"
+  if [ "$(id -u)" = 0 ]; then
+    export DEBIAN_FRONTEND=noninteractive
+    apt-get update -qq
+    apt-get install -y -qq --no-install-recommends "${need[@]}" >/dev/null
+  else
+    sudo -n apt-get update -qq && sudo -n apt-get install -y -qq --no-install-recommends "${need[@]}" >/dev/null ||
+      { echo "test: cannot install ${need[*]} without root; the window and sender tests will fail" >&2; }
   fi
 fi
 

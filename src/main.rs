@@ -81,9 +81,15 @@ enum Cmd {
         #[arg(long, default_value = "10")]
         view_every: usize,
         /// Play the input at its timestamps (as a camera would deliver it): a frame read more
-        /// than one frame period late is dropped and counted.
+        /// than two frame periods late is dropped and counted (a live stream is not paced: its
+        /// reader keeps the two newest frames).
         #[arg(long)]
         realtime: bool,
+        /// Show the operator display in a window (needs a screen): the depth with the hand,
+        /// gesture, menu tiles, pause banner, planes, edge, jog arrow, link and rates. Keys:
+        /// space pauses, u undoes the last plane, q quits (what was taught is written).
+        #[arg(long)]
+        view: bool,
     },
     /// Send a recording or scene as a `pointpath-stream/1` live stream (to `teach --listen`).
     Stream {
@@ -275,6 +281,22 @@ enum EvalCmd {
         #[arg(long)]
         json: Option<PathBuf>,
     },
+    /// Live input measured: a recording streamed at its frame rate over loopback into
+    /// `teach --listen --realtime`; arrival → event latency, drops and (with --view) the
+    /// window's rate.
+    Live {
+        /// A recording or scene, played over and over (default: menu_jog).
+        input: Option<String>,
+        #[arg(long, default_value_t = 120.0)]
+        seconds: f64,
+        /// With the operator display window (needs a screen, e.g. Xvfb).
+        #[arg(long)]
+        view: bool,
+        #[arg(long, value_enum, default_value = "auto")]
+        backend: Backend,
+        #[arg(long)]
+        json: Option<PathBuf>,
+    },
     /// The paper's Table 1: corner-point errors over repeated attempts on the material scenes.
     Corners {
         #[arg(long, default_value_t = 20)]
@@ -435,6 +457,7 @@ fn run() -> Result<Option<CliError>, CliError> {
             view_png,
             view_every,
             realtime,
+            view,
         } => {
             let opts = cli::TeachCli {
                 input,
@@ -452,6 +475,7 @@ fn run() -> Result<Option<CliError>, CliError> {
                 view_png,
                 view_every,
                 realtime,
+                view,
                 progress: tty,
             };
             let r = cli::teach(&opts)?;
@@ -577,6 +601,26 @@ fn run() -> Result<Option<CliError>, CliError> {
         } => print!(
             "{}",
             cli::eval_teach(scenes, seed, backend, json.as_deref(), plot.as_deref(), tty)?
+        ),
+        Cmd::Eval {
+            what:
+                EvalCmd::Live {
+                    input,
+                    seconds,
+                    view,
+                    backend,
+                    json,
+                },
+        } => print!(
+            "{}",
+            cli::eval_live(&cli::LiveCli {
+                input,
+                seconds,
+                view,
+                backend,
+                json,
+                progress: tty,
+            })?
         ),
         Cmd::Info { input, args } => print!("{}", cli::info(&input, args.options())?),
     }

@@ -200,7 +200,7 @@ fn realtime_plays_at_the_timestamps_and_drops_what_comes_late() {
         next: 0,
         read_ms: 0,
     };
-    let (r, stop) = run_source(&mut fast, o.clone(), true, None, &bar).unwrap();
+    let (r, stop) = run_source(&mut fast, o.clone(), true, None, &bar, None).unwrap();
     assert!(stop.is_none());
     assert_eq!((r.frames, r.dropped), (10, 0));
     assert!(t0.elapsed().as_millis() >= 290, "{:?}", t0.elapsed());
@@ -211,7 +211,7 @@ fn realtime_plays_at_the_timestamps_and_drops_what_comes_late() {
         next: 0,
         read_ms: 80,
     };
-    let (r, _) = run_source(&mut slow, o, true, None, &bar).unwrap();
+    let (r, _) = run_source(&mut slow, o, true, None, &bar, None).unwrap();
     assert!(r.dropped >= 5, "{} dropped", r.dropped);
     assert_eq!(r.frames + r.dropped, 10);
 }

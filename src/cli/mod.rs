@@ -5,11 +5,13 @@
 //! evaluations and the benchmark).
 
 mod eval;
+mod live;
 mod perception;
 mod robot;
 mod teach;
 
 pub use eval::{bench, eval_corners, eval_edges, eval_hand, eval_teach};
+pub use live::{eval_live, LiveCli, LiveReport};
 pub use perception::{edge, hand, preprocess};
 pub use robot::{calibrate, program, ProgramCli};
 pub use teach::{stream, teach, teach_run, TeachCli, TeachRun};

@@ -36,6 +36,8 @@ pub struct TeachCli {
     pub view_every: usize,
     /// Play the input at its timestamps, dropping late frames.
     pub realtime: bool,
+    /// Show the operator display window (`--view`).
+    pub view: bool,
     pub progress: bool,
 }
 
@@ -58,13 +60,14 @@ impl TeachCli {
             view_png: None,
             view_every: 10,
             realtime: false,
+            view: false,
             progress: false,
         }
     }
 }
 
 /// True when `spec` names a recording rather than a scene.
-fn is_recording(spec: &str) -> bool {
+pub(super) fn is_recording(spec: &str) -> bool {
     let p = Path::new(spec);
     p.is_dir()
         || p.extension()
@@ -73,7 +76,32 @@ fn is_recording(spec: &str) -> bool {
 
 /// Runs the teach loop over the input of `o`: the result, the truth (when the input has one),
 /// the input's name and the error that stopped reading (the teach-in up to there is kept).
+/// With `view`, the loop runs on a thread of its own and this thread shows the window.
 pub fn teach_run(o: &TeachCli) -> Result<TeachRun, CliError> {
+    if !o.view {
+        return teach_loop(o, None);
+    }
+    if !crate::viz::window::display_available() {
+        return Err(CliError::Usage(
+            "--view needs a screen, and DISPLAY is not set; --view-png DIR writes the same pictures without one".into(),
+        ));
+    }
+    let (link, end) = crate::viz::live::channel();
+    std::thread::scope(|sc| {
+        let h = sc.spawn(move || teach_loop(o, Some(link)));
+        let shown = crate::viz::window::run(end, "pointpath teach");
+        let mut run = h
+            .join()
+            .map_err(|_| CliError::Usage("the teach loop stopped unexpectedly".into()))??;
+        run.view = Some(shown.map_err(CliError::Usage)?);
+        Ok(run)
+    })
+}
+
+fn teach_loop(
+    o: &TeachCli,
+    display: Option<crate::viz::live::DisplayLink>,
+) -> Result<TeachRun, CliError> {
     use crate::teach::run::{run_source, TeachOptions};
     let ctx = crate::gpu::select(o.backend)?;
     let mut opts = TeachOptions::default();
@@ -85,6 +113,9 @@ pub fn teach_run(o: &TeachCli) -> Result<TeachRun, CliError> {
     }
     opts.hand_choice = o.hand;
     opts.realtime = o.realtime;
+    if let Some(host) = &o.send_ur {
+        opts.link = format!("UR {host}, sent once the path is written");
+    }
     if let Some(d) = &o.view_png {
         std::fs::create_dir_all(d).map_err(|e| crate::io::IoError::os(d, e))?;
         opts.view_png = Some((d.clone(), o.view_every.max(1)));
@@ -96,23 +127,29 @@ pub fn teach_run(o: &TeachCli) -> Result<TeachRun, CliError> {
             ));
         }
         let bar = progress(0, o.progress, "teaching");
-        let (result, stopped) = if addr == "-" {
-            let mut src = crate::io::StreamSource::new(std::io::stdin().lock(), "standard input")?;
-            run_source(&mut src, opts, o.no_skeleton, ctx, &bar)?
+        // The stream is read on a thread of its own: frames are taken as they arrive, and
+        // each one's latency counts from its arrival.
+        let inner: Box<dyn crate::io::FrameSource + Send> = if addr == "-" {
+            Box::new(crate::io::StreamSource::new(
+                std::io::stdin(),
+                "standard input",
+            )?)
         } else {
             let (conn, peer) = accept_one(addr)?;
-            let mut src = crate::io::StreamSource::new(
+            Box::new(crate::io::StreamSource::new(
                 std::io::BufReader::new(conn),
                 &format!("stream from {peer}"),
-            )?;
-            run_source(&mut src, opts, o.no_skeleton, ctx, &bar)?
+            )?)
         };
+        let mut src = crate::io::ReadAhead::new(inner, o.realtime);
+        let (result, stopped) = run_source(&mut src, opts, o.no_skeleton, ctx, &bar, display)?;
         bar.finish_and_clear();
         return Ok(TeachRun {
             result,
             truth: None,
             name: format!("live stream ({addr})"),
             stopped,
+            view: None,
         });
     }
     let spec = o.input.clone().unwrap_or_else(|| "cardboard_box".into());
@@ -128,13 +165,14 @@ pub fn teach_run(o: &TeachCli) -> Result<TeachRun, CliError> {
         let truth = input.session().map(|s| s.truth()).transpose()?.flatten();
         let mut src = InputSource::new(input)?;
         let bar = progress(input_len(&src), o.progress, "teaching");
-        let (result, stopped) = run_source(&mut src, opts, o.no_skeleton, ctx, &bar)?;
+        let (result, stopped) = run_source(&mut src, opts, o.no_skeleton, ctx, &bar, display)?;
         bar.finish_and_clear();
         Ok(TeachRun {
             result,
             truth,
             name: spec,
             stopped,
+            view: None,
         })
     } else {
         let mut scene = open_scene(&spec)?;
@@ -144,14 +182,28 @@ pub fn teach_run(o: &TeachCli) -> Result<TeachRun, CliError> {
         let truth = scene.truth_header();
         let name = scene.cfg.name.clone();
         let mut src = crate::scene::record::SceneSource::new(&mut scene);
-        let bar = progress(scene_len(&src), o.progress, "teaching");
-        let (result, stopped) = run_source(&mut src, opts, o.no_skeleton, ctx, &bar)?;
-        bar.finish_and_clear();
+        let (result, stopped) = if o.realtime {
+            // Rendered first: played at its timestamps, the scene is a camera, and a camera's
+            // frames cost the engine nothing to make.
+            let bar = progress(scene_len(&src), o.progress, "rendering");
+            let mut frames = crate::io::Buffered::read_all(&mut src, &bar)?;
+            bar.finish_and_clear();
+            let bar = progress(scene_len(&src), o.progress, "teaching");
+            let r = run_source(&mut frames, opts, o.no_skeleton, ctx, &bar, display)?;
+            bar.finish_and_clear();
+            r
+        } else {
+            let bar = progress(scene_len(&src), o.progress, "teaching");
+            let r = run_source(&mut src, opts, o.no_skeleton, ctx, &bar, display)?;
+            bar.finish_and_clear();
+            r
+        };
         Ok(TeachRun {
             result,
             truth: (!truth.planes.is_empty()).then_some(truth),
             name,
             stopped,
+            view: None,
         })
     }
 }
@@ -202,6 +254,8 @@ pub struct TeachRun {
     pub truth: Option<crate::io::session::Truth>,
     pub name: String,
     pub stopped: Option<crate::teach::run::TeachError>,
+    /// What the display window did, with `view`.
+    pub view: Option<crate::viz::window::WindowStats>,
 }
 
 /// `pointpath teach`: the main job. Prints the events and the path; writes the programs, the
@@ -221,8 +275,17 @@ pub fn teach(o: &TeachCli) -> Result<Report, CliError> {
         truth,
         name,
         stopped,
+        view,
     } = teach_run(o)?;
     let (mut s, no_path) = crate::teach::output::summary(&r, &name);
+    if let (Some(v), Some((sent, dropped))) = (&view, r.display) {
+        let _ = writeln!(
+            s,
+            "display: {} pictures shown, {:.1} per second; {sent} handed over, {dropped} dropped while it was busy",
+            v.shown,
+            v.fps()
+        );
+    }
     let mut doc = crate::teach::output::document(&r, &name);
     if let Some(err) = truth
         .as_ref()

@@ -303,6 +303,8 @@ pub fn third_plane_corner(
         ..Default::default()
     };
     let m_per_px = 0.01 / len;
+    // Regions already grown and turned down: a seed inside one grows the same face again.
+    let mut tried: Vec<Vec<bool>> = Vec::new();
     // Try seeds 4–12 px beyond the end, on either side of the line's image direction.
     for dist in [4.0, 6.0, 9.0, 12.0] {
         for side in [0.0, 4.0, -4.0] {
@@ -316,9 +318,22 @@ pub fn third_plane_corner(
             if a.mask[i] || b.mask[i] || !nf.has_normal(i) {
                 continue;
             }
+            // Within 2 px of a region turned down (its rim's pixels are not in its mask).
+            let near_tried = |m: &Vec<bool>| {
+                (-2..=2i64).any(|dy| {
+                    (-2..=2i64).any(|dx| {
+                        let (xx, yy) = (x + dx, y + dy);
+                        xx >= 0 && yy >= 0 && xx < w && yy < h && m[(yy * w + xx) as usize]
+                    })
+                })
+            };
+            if tried.iter().any(near_tried) {
+                continue;
+            }
             let Ok(r) = crate::plane::grow_parallel(nf, x, y, &gp, None) else {
                 continue;
             };
+            tried.push(r.mask.clone());
             let Ok(fc) = crate::plane::fit::fit(nf, &r.mask, p.erode_px, 50) else {
                 continue;
             };

@@ -142,6 +142,7 @@ pub fn run_one(seed: u64, gpu: Option<&Arc<crate::gpu::GpuContext>>) -> Result<C
         false,
         gpu.cloned(),
         &indicatif::ProgressBar::hidden(),
+        None,
     )
     .map_err(|e| e.to_string())?;
     if let Some(e) = stopped {

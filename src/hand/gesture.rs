@@ -116,6 +116,16 @@ impl Debouncer {
     pub fn current(&self) -> Option<Gesture> {
         self.published
     }
+
+    /// The gesture on its way to being published and how far it is (0..1), while there is one.
+    pub fn pending(&self) -> Option<(Gesture, f64)> {
+        match self.candidate {
+            Some(g) if self.candidate != self.published => {
+                Some((g, self.run as f64 / self.m as f64))
+            }
+            _ => None,
+        }
+    }
 }
 
 #[cfg(test)]

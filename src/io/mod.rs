@@ -13,7 +13,7 @@ pub mod stream;
 pub use input::{Input, InputOptions};
 pub use output::Outputs;
 pub use session::{Session, SessionWriter, SESSION_FORMAT};
-pub use source::{FrameSource, InputSource};
+pub use source::{Buffered, FrameSource, InputSource, ReadAhead};
 pub use stream::{StreamSource, StreamWriter};
 
 use std::path::{Path, PathBuf};

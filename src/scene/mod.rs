@@ -38,7 +38,7 @@ pub enum SceneError {
 }
 
 /// The built-in scenes shipped in `scenes/`, compiled in so `pointpath teach` runs with no files.
-pub const BUILTIN: [(&str, &str); 6] = [
+pub const BUILTIN: [(&str, &str); 7] = [
     (
         "cardboard_box",
         include_str!("../../scenes/cardboard_box.toml"),
@@ -60,4 +60,5 @@ pub const BUILTIN: [(&str, &str); 6] = [
         "cardboard_pause",
         include_str!("../../scenes/cardboard_pause.toml"),
     ),
+    ("menu_jog", include_str!("../../scenes/menu_jog.toml")),
 ];

@@ -13,9 +13,10 @@ use crate::hand::HandDetection;
 use serde::Serialize;
 
 /// The modes of the gesture menu's tiles.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Mode {
+    #[default]
     TeachPoints,
     MoveRobot,
 }
@@ -202,6 +203,8 @@ pub struct StateMachine {
     pub paused: bool,
     /// Why the engine is paused (for the display and the log), while it is.
     pub pause_reason: Option<String>,
+    /// The operator paused from the display (space): paused like a dropped hand until space again.
+    pub operator_pause: bool,
     gate: Gate,
     up_run: usize,
     menu_open: bool,
@@ -225,6 +228,7 @@ impl StateMachine {
             paused: p.gate == GateMode::Skeleton,
             pause_reason: (p.gate == GateMode::Skeleton)
                 .then(|| "waiting for both hands above the navel".into()),
+            operator_pause: false,
             gate: Gate::default(),
             up_run: 0,
             menu_open: false,
@@ -241,6 +245,14 @@ impl StateMachine {
     /// The menu tile under the hand while the menu is open (index into [`Mode::TILES`]).
     pub fn menu_tile(&self) -> Option<usize> {
         self.menu_open.then_some(self.menu_tile)
+    }
+
+    /// How far a fist over the open menu is toward confirming its tile (0..1), while one is.
+    pub fn confirm_progress(&self) -> Option<f64> {
+        match self.deb.pending() {
+            Some((Gesture::Fist, p)) if self.menu_open => Some(p),
+            _ => None,
+        }
     }
 
     /// The published (debounced) gesture.
@@ -275,6 +287,9 @@ impl StateMachine {
         // Input counts while both hands are above the navel; the gate fails closed: a skeleton
         // it cannot read pauses exactly like a dropped hand.
         let verdict: Result<(), String> = match self.p.gate {
+            _ if self.operator_pause => {
+                Err("paused from the display (space); space again resumes".into())
+            }
             GateMode::Off => Ok(()),
             GateMode::Skeleton => self
                 .gate

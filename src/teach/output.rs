@@ -147,6 +147,13 @@ pub fn summary(r: &TeachResult, name: &str) -> (String, Option<String>) {
         r.frames,
         r.frames as f64 / r.loop_s.max(1e-9)
     );
+    if r.dropped_startup > 0 {
+        let _ = writeln!(
+            s,
+            "live: {} frames dropped while the engine started",
+            r.dropped_startup
+        );
+    }
     if r.dropped > 0 {
         let _ = writeln!(s, "realtime: {} late frames dropped", r.dropped);
     }

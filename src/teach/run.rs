@@ -58,11 +58,14 @@ pub struct TeachOptions {
     /// Play the source at its timestamps (`teach --realtime`): wait for a frame's time, and
     /// drop (and count) a frame that is already later than [`LATE_MS`] when it is read.
     pub realtime: bool,
+    /// The robot link in words, for the display.
+    pub link: String,
 }
 
 /// A frame read this much after its timestamp (relative to the first frame's) is dropped under
-/// `realtime`, ms: one frame period at 30 frames/s.
-pub const LATE_MS: f64 = 33.4;
+/// `realtime`, ms: two frame periods at 30 frames/s, the two frames a live reader
+/// ([`crate::io::ReadAhead`]) keeps waiting before it drops the oldest.
+pub const LATE_MS: f64 = 66.7;
 
 impl Default for TeachOptions {
     fn default() -> Self {
@@ -80,6 +83,7 @@ impl Default for TeachOptions {
             speed: 0.05,
             view_png: None,
             realtime: false,
+            link: "no link (programs written at the end)".into(),
         }
     }
 }
@@ -113,6 +117,25 @@ pub struct TeachResult {
     pub loop_s: f64,
     /// Frames dropped as late under `realtime` (they are not in `frames`).
     pub dropped: usize,
+    /// Frames of a live stream dropped before the loop took its first one (while it started).
+    pub dropped_startup: usize,
+    /// Per processed frame: arrival → processing done.
+    #[serde(skip)]
+    pub timings: Vec<FrameTiming>,
+    /// Display snapshots handed over and dropped (the display was busy), with a live display.
+    #[serde(skip)]
+    pub display: Option<(usize, usize)>,
+    /// The operator quit from the display before the input ended.
+    pub quit: bool,
+}
+
+/// How long one frame took from its arrival to the end of its processing.
+#[derive(Clone, Copy, Debug)]
+pub struct FrameTiming {
+    pub index: u32,
+    pub ms: f64,
+    /// The frame raised an event.
+    pub event: bool,
 }
 
 /// Feeds frames to the teach engine. The caller owns frame reading or rendering.
@@ -138,6 +161,14 @@ pub struct Teacher {
     shown_hand: Option<crate::hand::HandDetection>,
     /// URScript `speedl` lines of the jog (one per frame while jogging).
     pub jog_script: Vec<String>,
+    /// The live display, when one is attached.
+    display: Option<crate::viz::live::DisplayLink>,
+    /// The planes as the display shows them (shared masks), and the plane list they mirror.
+    shown_planes: Vec<(Arc<Vec<bool>>, [i64; 2])>,
+    /// While jogging: hand position, direction moved (camera frame) and speed, for the display.
+    shown_jog: Option<([f64; 3], [f64; 3], f64)>,
+    timings: Vec<FrameTiming>,
+    quit: bool,
 }
 
 impl Teacher {
@@ -174,39 +205,100 @@ impl Teacher {
             loop_s: 0.0,
             shown_hand: None,
             jog_script: Vec::new(),
+            display: None,
+            shown_planes: Vec::new(),
+            shown_jog: None,
+            timings: Vec::new(),
+            quit: false,
         })
     }
 
+    /// Attaches a live display: every frame is offered to it (and dropped when it is busy),
+    /// and its keys are read before every frame.
+    pub fn attach_display(&mut self, link: crate::viz::live::DisplayLink) {
+        self.display = Some(link);
+    }
+
+    /// True once the operator quit from the display.
+    pub fn quit_requested(&self) -> bool {
+        self.quit
+    }
+
     /// What the operator display shows now.
-    pub fn display_state(&self) -> crate::viz::display::DisplayState<'_> {
+    pub fn display_state(&mut self) -> crate::viz::display::DisplayState {
+        if self.shown_planes.len() != self.planes.len()
+            || self
+                .shown_planes
+                .iter()
+                .zip(&self.planes)
+                .any(|(a, b)| a.1 != b.seed)
+        {
+            self.shown_planes = self
+                .planes
+                .iter()
+                .map(|p| (Arc::new(p.region.mask.clone()), p.seed))
+                .collect();
+        }
         crate::viz::display::DisplayState {
-            hand: self.shown_hand.as_ref(),
+            hand: self.shown_hand.clone(),
             gesture: self.sm.gesture().map(|g| g.name()),
             mode: self.sm.mode,
             paused: self
                 .sm
                 .paused
-                .then(|| self.sm.pause_reason.as_deref().unwrap_or("paused")),
+                .then(|| self.sm.pause_reason.clone().unwrap_or_else(|| "paused".into())),
             menu_tile: self.sm.menu_tile(),
-            planes: self
-                .planes
-                .iter()
-                .map(|p| (p.region.mask.as_slice(), p.seed))
-                .collect(),
+            confirm: self.sm.confirm_progress(),
+            planes: self.shown_planes.clone(),
             edge: self.edge.as_ref().map(|e| {
                 let s = e.segment(Method::Accurate);
                 (s.start, s.end)
             }),
+            jog: self.shown_jog,
+            link: self.o.link.clone(),
             fps: if self.loop_s > 0.0 {
                 self.frames as f64 / self.loop_s
             } else {
                 0.0
             },
+            latency_ms: self.timings.last().map(|t| t.ms),
+            display_fps: None,
         }
     }
 
-    /// Processes one frame.
+    /// The display's keys: pause, undo, quit (each logged as a `key` event).
+    fn keys(&mut self, t: f64) -> Result<(), TeachError> {
+        let Some(link) = self.display.as_mut() else {
+            return Ok(());
+        };
+        use crate::viz::live::Command;
+        for c in link.commands() {
+            match c {
+                Command::TogglePause => {
+                    self.sm.operator_pause = !self.sm.operator_pause;
+                    let what = if self.sm.operator_pause { "pause" } else { "resume" };
+                    self.sm.event(t, "key", serde_json::json!({"key": "space", "action": what}));
+                }
+                Command::Undo => {
+                    self.sm.event(t, "key", serde_json::json!({"key": "u", "action": "undo"}));
+                    self.act(t, super::Action::UndoPlane)?;
+                }
+                Command::Quit => {
+                    self.sm.event(t, "key", serde_json::json!({"key": "q", "action": "quit"}));
+                    self.quit = true;
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Processes one frame that arrived just now.
     pub fn push(&mut self, f: &Frame) -> Result<(), TeachError> {
+        self.push_at(f, std::time::Instant::now())
+    }
+
+    /// Processes one frame that arrived at `arrived` (its latency is counted from there).
+    pub fn push_at(&mut self, f: &Frame, arrived: std::time::Instant) -> Result<(), TeachError> {
         if f.depth.len() != self.k.len() {
             return Err(TeachError::FrameSize {
                 index: f.index,
@@ -216,14 +308,15 @@ impl Teacher {
         }
         let t0 = std::time::Instant::now();
         self.frames += 1;
+        let events_before = self.sm.events.len();
+        self.keys(f.t_ms)?;
         // The hands stand in front of the background learned so far; then this frame teaches the
         // background (a hand is an occluder and does not enter it).
         let bg = (self.bg.frames() > 0).then_some(&self.bg);
         let dets = detect_bg(f, &self.k, &self.o.hand, bg);
         let primary = self.hands.choose(&dets);
-        let events_before = self.sm.events.len();
         let actions = self.sm.step(f, primary, self.k.width);
-        if self.o.view_png.is_some() {
+        if self.o.view_png.is_some() || self.display.is_some() {
             self.shown_hand = primary.cloned();
         }
         self.bg.push_except(
@@ -234,10 +327,29 @@ impl Teacher {
             self.act(f.t_ms, a)?;
         }
         self.loop_s += t0.elapsed().as_secs_f64();
-        if let Some((dir, every)) = &self.o.view_png {
-            if f.index as usize % (*every).max(1) == 0 || self.sm.events.len() > events_before {
-                let c = crate::viz::display::draw(f, &self.k, &self.display_state())
-                    .map_err(|m| crate::io::IoError::format(dir, m))?;
+        let event = self.sm.events.len() > events_before;
+        self.timings.push(FrameTiming {
+            index: f.index,
+            ms: arrived.elapsed().as_secs_f64() * 1000.0,
+            event,
+        });
+        if self.display.is_some() {
+            let state = self.display_state();
+            let mut frame = f.clone();
+            frame.bodies.clear();
+            if let Some(l) = self.display.as_mut() {
+                l.offer(crate::viz::live::Snapshot {
+                    k: self.k,
+                    frame,
+                    state,
+                });
+            }
+        }
+        if let Some((dir, every)) = self.o.view_png.clone() {
+            if f.index as usize % every.max(1) == 0 || event {
+                let st = self.display_state();
+                let c = crate::viz::display::draw(f, &self.k, &st)
+                    .map_err(|m| crate::io::IoError::format(&dir, m))?;
                 crate::io::png::write_rgb(
                     &dir.join(format!("{:06}.png", f.index)),
                     c.width,
@@ -338,6 +450,7 @@ impl Teacher {
             }
             Action::JogStart { palm, angle } => {
                 self.jog_origin = Some((palm, angle));
+                self.shown_jog = Some((palm, [0.0; 3], 0.0));
             }
             Action::Jog { palm, angle } => {
                 if let Some((p0, a0)) = self.jog_origin {
@@ -345,12 +458,17 @@ impl Teacher {
                     let disp = c.rotate([palm[0] - p0[0], palm[1] - p0[1], palm[2] - p0[2]]);
                     let axis = c.rotate([0.0, 0.0, 1.0]);
                     let tw = jog::twist(&self.o.jog, t, disp, angle - a0, axis);
+                    let d = [palm[0] - p0[0], palm[1] - p0[1], palm[2] - p0[2]];
+                    let n = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt().max(1e-9);
+                    let speed = (tw.v[0] * tw.v[0] + tw.v[1] * tw.v[1] + tw.v[2] * tw.v[2]).sqrt();
+                    self.shown_jog = Some((palm, [d[0] / n, d[1] / n, d[2] / n], speed));
                     self.jog_script.push(jog::speedl(&self.o.jog, &tw));
                     self.jog.push(tw);
                 }
             }
             Action::Stop => {
                 self.jog_origin = None;
+                self.shown_jog = None;
                 let tw = Twist {
                     t_ms: t,
                     v: [0.0; 3],
@@ -419,12 +537,26 @@ impl Teacher {
             frames: self.frames,
             loop_s: self.loop_s,
             dropped: 0,
+            dropped_startup: 0,
+            timings: self.timings,
+            display: self.display.as_ref().map(|l| (l.sent, l.dropped)),
+            quit: self.quit,
         }
     }
 
     /// The path, once both planes and their edge exist.
     pub fn path(&self) -> Option<&Path> {
         self.path.as_ref()
+    }
+
+    /// The planes saved so far.
+    pub fn planes(&self) -> &[SavedPlane] {
+        &self.planes
+    }
+
+    /// Why the engine is paused, while it is.
+    pub fn pause_reason(&self) -> Option<&str> {
+        self.sm.paused.then_some(self.sm.pause_reason.as_deref().unwrap_or("paused"))
     }
 
     /// True while no robot command may leave the engine.
@@ -434,17 +566,24 @@ impl Teacher {
 }
 
 /// Feeds every frame of `source` to a new [`Teacher`] (bodies dropped when `no_skeleton`, which
-/// must go with [`super::GateMode::Off`]). Stops at the first frame that cannot be read or at an
-/// interrupt and returns what was taught up to there, with that error.
+/// must go with [`super::GateMode::Off`]), showing them on `display` when given. Stops at the
+/// first frame that cannot be read, at an interrupt or when the operator quits, and returns
+/// what was taught up to there, with the error.
 pub fn run_source(
     source: &mut dyn crate::io::FrameSource,
     o: TeachOptions,
     no_skeleton: bool,
     gpu: Option<Arc<crate::gpu::GpuContext>>,
     progress: &indicatif::ProgressBar,
+    display: Option<crate::viz::live::DisplayLink>,
 ) -> Result<(TeachResult, Option<TeachError>), TeachError> {
     let realtime = o.realtime;
+    // A live source drops what the loop is too slow for on its own; it is never paced.
+    let live = source.live_drops().is_some();
     let mut t = Teacher::new(source.intrinsics(), o, gpu)?;
+    if let Some(d) = display {
+        t.attach_display(d);
+    }
     // The clock starts when the first frame arrives, at its timestamp.
     let (mut clock, mut dropped) = (None::<(std::time::Instant, f64)>, 0usize);
     let stop = loop {
@@ -453,7 +592,7 @@ pub fn run_source(
         }
         match source.next_frame() {
             Ok(Some(mut f)) => {
-                if realtime {
+                if realtime && !live {
                     let (t0, first_ms) = *clock.get_or_insert((std::time::Instant::now(), f.t_ms));
                     let due_ms = f.t_ms - first_ms;
                     let now_ms = t0.elapsed().as_secs_f64() * 1000.0;
@@ -471,16 +610,22 @@ pub fn run_source(
                 if no_skeleton {
                     f.bodies.clear();
                 }
-                if let Err(e) = t.push(&f) {
+                let arrived = source.arrived().unwrap_or_else(std::time::Instant::now);
+                if let Err(e) = t.push_at(&f, arrived) {
                     break Some(e);
                 }
                 progress.inc(1);
+                if t.quit_requested() {
+                    break None;
+                }
             }
             Ok(None) => break None,
             Err(e) => break Some(e.into()),
         }
     };
     let mut r = t.finish();
-    r.dropped = dropped;
+    let [late, startup] = source.live_drops().unwrap_or([0, 0]);
+    r.dropped = dropped + late;
+    r.dropped_startup = startup;
     Ok((r, stop))
 }

@@ -1,8 +1,10 @@
 //! Pictures for people: colourised depth, skeleton and marker drawing into RGB images.
 
 pub mod display;
+pub mod live;
 pub mod overlay;
 pub mod plot;
+pub mod window;
 
 use crate::frame::{Body, Intrinsics, TrackingState, BONES};
 
@@ -28,22 +30,29 @@ impl Canvas {
     /// Colourises depth (mm) between its 2nd and 98th percentile; no-data pixels are black.
     pub fn from_depth(width: u32, height: u32, depth: &[u16]) -> Canvas {
         let mut valid: Vec<u16> = depth.iter().copied().filter(|&d| d != 0).collect();
-        valid.sort_unstable();
         let (lo, hi) = if valid.is_empty() {
             (0.0, 1.0)
         } else {
-            (
-                valid[valid.len() / 50] as f64,
-                valid[valid.len() * 49 / 50] as f64,
-            )
+            // Two selections instead of a sort: the display draws this for every frame.
+            let n = valid.len();
+            let lo = *valid.select_nth_unstable(n / 50).1 as f64;
+            let hi = *valid.select_nth_unstable(n * 49 / 50).1 as f64;
+            (lo, hi)
         };
         let span = (hi - lo).max(1.0);
+        // The ramp through a table of 1024 steps (finer than 8-bit colour can show).
+        const STEPS: usize = 1024;
+        let lut: Vec<[u8; 3]> = (0..STEPS)
+            .map(|i| ramp(i as f64 / (STEPS - 1) as f64))
+            .collect();
+        let scale = (STEPS - 1) as f64 / span;
         let mut rgb = Vec::with_capacity(depth.len() * 3);
         for &d in depth {
             if d == 0 {
                 rgb.extend_from_slice(&[0, 0, 0]);
             } else {
-                rgb.extend_from_slice(&ramp(1.0 - (d as f64 - lo) / span));
+                let i = ((hi - d as f64) * scale).round().clamp(0.0, (STEPS - 1) as f64);
+                rgb.extend_from_slice(&lut[i as usize]);
             }
         }
         Canvas { width, height, rgb }
