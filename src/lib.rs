@@ -19,6 +19,7 @@ pub mod preprocess;
 pub mod rng;
 pub mod robot;
 pub mod scene;
+pub mod seam;
 pub mod sensor;
 pub mod teach;
 pub mod viz;

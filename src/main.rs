@@ -90,6 +90,14 @@ enum Cmd {
         /// space pauses, u undoes the last plane, q quits (what was taught is written).
         #[arg(long)]
         view: bool,
+        /// A seam: each face confirmed after the second adds an edge with the face before it
+        /// (chain) or with the first face (reference: a tray's floor, a lid); `pistol` ends it,
+        /// and it closes itself when its last edge meets its first.
+        #[arg(long, value_enum, default_value = "chain")]
+        seam: pointpath::seam::SeamMode,
+        /// Blend radius at a seam's corners, mm (URScript r, KRL C_DIS, RAPID zone).
+        #[arg(long, default_value_t = 5.0)]
+        blend_mm: f64,
     },
     /// Send a recording or scene as a `pointpath-stream/1` live stream (to `teach --listen`).
     Stream {
@@ -297,6 +305,16 @@ enum EvalCmd {
         #[arg(long)]
         json: Option<PathBuf>,
     },
+    /// Seams of several edges on the scenes with truth (tray): every corner's error, the
+    /// polyline's Hausdorff distance, closure; independent noise per attempt.
+    Seams {
+        #[arg(long, default_value_t = 20)]
+        attempts: usize,
+        #[arg(long, value_enum, default_value = "auto")]
+        backend: Backend,
+        #[arg(long)]
+        json: Option<PathBuf>,
+    },
     /// The paper's Table 1: corner-point errors over repeated attempts on the material scenes.
     Corners {
         #[arg(long, default_value_t = 20)]
@@ -458,6 +476,8 @@ fn run() -> Result<Option<CliError>, CliError> {
             view_every,
             realtime,
             view,
+            seam,
+            blend_mm,
         } => {
             let opts = cli::TeachCli {
                 input,
@@ -476,6 +496,8 @@ fn run() -> Result<Option<CliError>, CliError> {
                 view_every,
                 realtime,
                 view,
+                seam,
+                blend_m: blend_mm / 1000.0,
                 progress: tty,
             };
             let r = cli::teach(&opts)?;
@@ -621,6 +643,17 @@ fn run() -> Result<Option<CliError>, CliError> {
                 json,
                 progress: tty,
             })?
+        ),
+        Cmd::Eval {
+            what:
+                EvalCmd::Seams {
+                    attempts,
+                    backend,
+                    json,
+                },
+        } => print!(
+            "{}",
+            cli::eval_seams(attempts, backend, json.as_deref(), tty)?
         ),
         Cmd::Info { input, args } => print!("{}", cli::info(&input, args.options())?),
     }

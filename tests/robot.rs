@@ -2,6 +2,9 @@
 //! conventions, JSON parse-back, calibration (file forms, Kabsch on noisy pairs, degenerate
 //! pairs), and the UR secondary-interface sender against local listeners.
 
+mod common;
+use common::golden;
+
 use nalgebra::{Rotation3, Vector3};
 use pointpath::rng::Rng;
 use pointpath::robot::calib::{read_pairs, solve, CalibError};
@@ -63,20 +66,6 @@ fn hand_worked_pose_conventions() {
     assert!((back.matrix() - m).norm() < 1e-12);
 }
 
-fn golden(name: &str, got: &str) {
-    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("tests/golden")
-        .join(name);
-    if std::env::var_os("POINTPATH_BLESS").is_some() {
-        std::fs::write(&path, got).unwrap();
-    }
-    let want = std::fs::read_to_string(&path)
-        .unwrap_or_else(|_| panic!("missing golden file {}", path.display()));
-    assert_eq!(
-        got, want,
-        "{name} differs from its golden file (POINTPATH_BLESS=1 rewrites it)"
-    );
-}
 
 #[test]
 fn writers_match_their_golden_files() {

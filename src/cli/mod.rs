@@ -6,12 +6,14 @@
 
 mod eval;
 mod live;
+mod seam;
 mod perception;
 mod robot;
 mod teach;
 
 pub use eval::{bench, eval_corners, eval_edges, eval_hand, eval_teach};
 pub use live::{eval_live, LiveCli, LiveReport};
+pub use seam::{eval_seams, SEAM_SCENES};
 pub use perception::{edge, hand, preprocess};
 pub use robot::{calibrate, program, ProgramCli};
 pub use teach::{stream, teach, teach_run, TeachCli, TeachRun};

@@ -38,6 +38,10 @@ pub struct TeachCli {
     pub realtime: bool,
     /// Show the operator display window (`--view`).
     pub view: bool,
+    /// Which faces a seam's further edges lie between.
+    pub seam: crate::seam::SeamMode,
+    /// Blend radius at a seam's corners, metres.
+    pub blend_m: f64,
     pub progress: bool,
 }
 
@@ -61,6 +65,8 @@ impl TeachCli {
             view_every: 10,
             realtime: false,
             view: false,
+            seam: crate::seam::SeamMode::Chain,
+            blend_m: crate::seam::program::DEFAULT_BLEND_M,
             progress: false,
         }
     }
@@ -113,6 +119,14 @@ fn teach_loop(
     }
     opts.hand_choice = o.hand;
     opts.realtime = o.realtime;
+    opts.seam_mode = o.seam;
+    if !(o.blend_m.is_finite() && (0.0..=0.05).contains(&o.blend_m)) {
+        return Err(CliError::Usage(format!(
+            "--blend-mm {}: give 0 to 50 mm",
+            o.blend_m * 1000.0
+        )));
+    }
+    opts.blend_m = o.blend_m;
     if let Some(host) = &o.send_ur {
         opts.link = format!("UR {host}, sent once the path is written");
     }

@@ -4,4 +4,5 @@ pub mod bench;
 pub mod corners;
 pub mod edges;
 pub mod hand;
+pub mod seams;
 pub mod teach;

@@ -91,7 +91,8 @@ pub enum SafetyError {
     Speed { what: &'static str, v: f64 },
 }
 
-fn check_pose(what: &'static str, p: &Pose, ws: &Workspace) -> Result<(), SafetyError> {
+/// Checks one pose: finite, unit quaternion, inside `ws`.
+pub fn check_pose(what: &'static str, p: &Pose, ws: &Workspace) -> Result<(), SafetyError> {
     if !p
         .position
         .iter()
@@ -134,10 +135,16 @@ pub fn check_path(p: &Path, ws: &Workspace) -> Result<(), SafetyError> {
     ] {
         check_pose(what, pose, ws)?;
     }
+    check_speeds(p.speed, p.travel_speed, p.accel)
+}
+
+/// Checks the process and travel speeds (at most [`MAX_SPEED`]) and the acceleration (at most
+/// 10 m/s²): each positive and finite.
+pub fn check_speeds(speed: f64, travel: f64, accel: f64) -> Result<(), SafetyError> {
     for (what, v, max) in [
-        ("process speed", p.speed, MAX_SPEED),
-        ("travel speed", p.travel_speed, MAX_SPEED),
-        ("acceleration", p.accel, 10.0),
+        ("process speed", speed, MAX_SPEED),
+        ("travel speed", travel, MAX_SPEED),
+        ("acceleration", accel, 10.0),
     ] {
         if !(v > 0.0 && v <= max) {
             return Err(SafetyError::Speed { what, v });

@@ -263,8 +263,8 @@ impl Scene {
             operator::validate(op, cam).map_err(|m| invalid(format!("operator: {m}")))?;
         }
         if !cfg.teach_faces.is_empty() {
-            if cfg.teach_faces.len() != 2 {
-                return Err(invalid("teach_faces must name exactly two faces".into()));
+            if cfg.teach_faces.len() < 2 {
+                return Err(invalid("teach_faces must name at least two faces".into()));
             }
             for f in &cfg.teach_faces {
                 if !faces.contains_key(f) {

@@ -28,9 +28,13 @@ pub struct SceneConfig {
     #[serde(default)]
     pub materials: BTreeMap<String, Material>,
     pub objects: Vec<ObjectConfig>,
-    /// The two faces taught, as `"object_name.face"`; they give truth planes and the true edge.
+    /// The faces taught in order, as `"object_name.face"`; they give truth planes and the true
+    /// edge (the first two), and with more than two the true seam.
     #[serde(default)]
     pub teach_faces: Vec<String>,
+    /// How a seam's further edges pair its faces (with more than two teach faces).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub seam: Option<crate::seam::SeamMode>,
     #[serde(default)]
     pub operator: Option<OperatorConfig>,
 }

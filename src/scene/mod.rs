@@ -38,7 +38,7 @@ pub enum SceneError {
 }
 
 /// The built-in scenes shipped in `scenes/`, compiled in so `pointpath teach` runs with no files.
-pub const BUILTIN: [(&str, &str); 7] = [
+pub const BUILTIN: [(&str, &str); 9] = [
     (
         "cardboard_box",
         include_str!("../../scenes/cardboard_box.toml"),
@@ -61,4 +61,9 @@ pub const BUILTIN: [(&str, &str); 7] = [
         include_str!("../../scenes/cardboard_pause.toml"),
     ),
     ("menu_jog", include_str!("../../scenes/menu_jog.toml")),
+    ("tray", include_str!("../../scenes/tray.toml")),
+    (
+        "tray_aluminium",
+        include_str!("../../scenes/tray_aluminium.toml"),
+    ),
 ];

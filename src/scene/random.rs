@@ -638,6 +638,7 @@ fn try_generate(seed: u64, attempt: u64) -> Option<RandomScene> {
         materials: materials(),
         objects,
         teach_faces: faces.to_vec(),
+        seam: None,
         operator: Some(OperatorConfig {
             position: [foot.x, foot.y],
             facing_deg,

@@ -27,6 +27,96 @@ impl Scene {
     /// face rectangles; start is the end further left in the image.
     pub fn true_edge(&self) -> Option<([f64; 3], [f64; 3])> {
         let [a, b] = [self.cfg.teach_faces.first()?, self.cfg.teach_faces.get(1)?];
+        self.true_edge_between(a, b)
+    }
+
+    /// The true seam through the teach faces (three or more) in the scene's seam mode: its
+    /// edges clipped to their faces, its corners where three true planes meet.
+    pub fn true_seam(&self) -> Option<crate::seam::Seam> {
+        let names = &self.cfg.teach_faces;
+        if names.len() < 3 {
+            return None;
+        }
+        let mode = self.cfg.seam.unwrap_or_default();
+        let planes = names
+            .iter()
+            .map(|n| {
+                self.face_plane(n).map(|p| crate::plane::Plane {
+                    normal: p.normal,
+                    d: p.d,
+                })
+            })
+            .collect::<Option<Vec<_>>>()?;
+        let edges = (0..names.len() - 1)
+            .map(|i| {
+                let faces = crate::seam::edge_faces(mode, i);
+                let (s, e) = self.true_edge_between(&names[faces[0]], &names[faces[1]])?;
+                Some(crate::seam::SeamEdge { faces, start: s, end: e })
+            })
+            .collect::<Option<Vec<_>>>()?;
+        crate::seam::build(mode, planes, edges)
+    }
+
+    /// The pixels of a clean render (`clean_m`, per-pixel depth in metres) that show the named
+    /// face: on its plane within 6 mm (a pixel at a grazing wall spans centimetres of depth) and
+    /// inside its rectangle.
+    pub fn face_pixels(&self, name: &str, clean_m: &[f32]) -> Vec<usize> {
+        let (Some(f), Some(pl)) = (self.faces.get(name), self.face_plane(name)) else {
+            return Vec::new();
+        };
+        let k = self.intrinsics;
+        let corners: Vec<glam::DVec3> = f.corners.iter().map(|c| self.to_camera(*c)).collect();
+        let n = glam::DVec3::from(pl.normal);
+        let inside = |p: glam::DVec3| {
+            (0..4).all(|i| {
+                let (c0, c1) = (corners[i], corners[(i + 1) % 4]);
+                n.cross(c1 - c0).dot(p - c0) >= -1e-4
+            })
+        };
+        let w = k.width as usize;
+        (0..clean_m.len())
+            .filter(|&i| {
+                let z = clean_m[i] as f64;
+                if !(z > 0.0) {
+                    return false;
+                }
+                let (u, v) = ((i % w) as f64, (i / w) as f64);
+                let p = glam::DVec3::new((u - k.cx) / k.fx * z, (v - k.cy) / k.fy * z, z);
+                (n.dot(p) + pl.d).abs() < 0.006 && inside(p)
+            })
+            .collect()
+    }
+
+    /// A seed deep inside the named face as a clean render shows it: among its pixels whose
+    /// 5×5 neighbourhood is all on the face, the one nearest the face pixels' median.
+    pub fn face_seed(&self, name: &str, clean_m: &[f32]) -> Option<(i64, i64)> {
+        let px = self.face_pixels(name, clean_m);
+        let (w, h) = (self.intrinsics.width as i64, self.intrinsics.height as i64);
+        let mut on = vec![false; clean_m.len()];
+        for &i in &px {
+            on[i] = true;
+        }
+        let med = |mut v: Vec<i64>| {
+            v.sort_unstable();
+            v.get(v.len() / 2).copied()
+        };
+        let mu = med(px.iter().map(|&i| i as i64 % w).collect())?;
+        let mv = med(px.iter().map(|&i| i as i64 / w).collect())?;
+        px.iter()
+            .map(|&i| (i as i64 % w, i as i64 / w))
+            .filter(|&(x, y)| {
+                (-2..=2).all(|dy| {
+                    (-2..=2).all(|dx| {
+                        let (xx, yy) = (x + dx, y + dy);
+                        xx >= 0 && yy >= 0 && xx < w && yy < h && on[(yy * w + xx) as usize]
+                    })
+                })
+            })
+            .min_by_key(|&(x, y)| (x - mu).pow(2) + (y - mv).pow(2))
+    }
+
+    /// The true edge between two named faces (see [`Scene::true_edge`]).
+    pub fn true_edge_between(&self, a: &str, b: &str) -> Option<([f64; 3], [f64; 3])> {
         let (fa, fb) = (self.faces.get(a)?, self.faces.get(b)?);
         let dir = fa.normal.cross(fb.normal);
         if dir.length() < 1e-6 {

@@ -101,6 +101,8 @@ pub enum Action {
     },
     /// Forget the last saved plane.
     UndoPlane,
+    /// End the seam being taught (`pistol` in Teach points): no further face is added.
+    EndSeam,
     /// Start jogging from this palm position (metres, camera frame).
     JogStart { palm: [f64; 3], angle: f64 },
     /// Jog update.
@@ -422,6 +424,9 @@ impl StateMachine {
             }
             Some(Gesture::Rock) if self.mode == Mode::TeachPoints && !self.menu_open => {
                 actions.push(Action::UndoPlane);
+            }
+            Some(Gesture::Pistol) if self.mode == Mode::TeachPoints && !self.menu_open => {
+                actions.push(Action::EndSeam);
             }
             Some(jg)
                 if jg == jog::JOG_GESTURE && self.mode == Mode::MoveRobot && !self.menu_open =>

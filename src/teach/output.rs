@@ -51,6 +51,9 @@ pub fn document(r: &TeachResult, name: &str) -> serde_json::Value {
             "robot": {"start": path.start, "end": path.end, "approach": path.approach, "retreat": path.retreat},
         });
     }
+    if let (Some(seam), Some(sp)) = (&r.seam, &r.seam_path) {
+        doc["seam"] = serde_json::json!({"camera": seam, "robot": sp});
+    }
     if !r.jog.is_empty() {
         doc["jog"] = serde_json::to_value(&r.jog).unwrap_or_default();
     }
@@ -71,26 +74,37 @@ pub fn write(
     let mut written = Vec::new();
     if let (Some(e), Some(path)) = (&r.edge, &r.path) {
         check_path(path, ws)?;
+        let seam = r.seam.as_ref().zip(r.seam_path.as_ref());
+        if let Some((_, sp)) = seam {
+            crate::seam::program::check_seam(sp, ws)?;
+        }
         let dir = o.stage_dir(out)?;
         let seg = e.segment(Method::Accurate);
         for f in [Format::Urscript, Format::Krl, Format::Rapid, Format::Json] {
-            let prog = writers::write(
-                f,
-                path,
-                serde_json::json!({"camera": {"start": seg.start, "end": seg.end}, "angle_deg": e.angle_deg}),
-            );
+            // A seam of several edges is one program; a single edge keeps its linear move.
+            let prog = match seam {
+                Some((s, sp)) => crate::seam::program::write(f, sp, s),
+                None => writers::write(
+                    f,
+                    path,
+                    serde_json::json!({"camera": {"start": seg.start, "end": seg.end}, "angle_deg": e.angle_deg}),
+                ),
+            };
             let name = format!("path.{}", f.extension());
             crate::io::write_atomic(&dir.join(&name), prog.as_bytes())?;
             written.push(out.join(name));
         }
         if let (Some(nf), [a, b, ..]) = (&r.normal_frame, r.planes.as_slice()) {
-            let c = crate::viz::overlay::edge_overlay(
+            let mut c = crate::viz::overlay::edge_overlay(
                 nf,
-                &[a.region.clone(), b.region.clone()],
+                &r.planes.iter().map(|p| p.region.clone()).collect::<Vec<_>>(),
                 Some(e),
                 Method::Accurate,
                 [(a.seed[0], a.seed[1]), (b.seed[0], b.seed[1])],
             );
+            if let Some((s, _)) = seam {
+                crate::viz::overlay::polyline(&mut c, &nf.k, &s.points());
+            }
             crate::io::png::write_rgb(&dir.join("teach_overlay.png"), c.width, c.height, &c.rgb)?;
             written.push(out.join("teach_overlay.png"));
         }
@@ -118,6 +132,10 @@ pub fn send(
         return Err(SendRefused::NotCalibrated);
     }
     check_path(path, ws)?;
+    if let Some(sp) = &r.seam_path {
+        crate::seam::program::check_seam(sp, ws)?;
+        return Ok(send_ur(host, &crate::seam::program::urscript(sp), timeout)?);
+    }
     Ok(send_ur(host, &writers::urscript(path), timeout)?)
 }
 

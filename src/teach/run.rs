@@ -60,6 +60,10 @@ pub struct TeachOptions {
     pub realtime: bool,
     /// The robot link in words, for the display.
     pub link: String,
+    /// Which faces each edge after the first lies between (`teach --seam`).
+    pub seam_mode: crate::seam::SeamMode,
+    /// Blend radius at a seam's corners, metres.
+    pub blend_m: f64,
 }
 
 /// A frame read this much after its timestamp (relative to the first frame's) is dropped under
@@ -84,6 +88,8 @@ impl Default for TeachOptions {
             view_png: None,
             realtime: false,
             link: "no link (programs written at the end)".into(),
+            seam_mode: crate::seam::SeamMode::Chain,
+            blend_m: crate::seam::program::DEFAULT_BLEND_M,
         }
     }
 }
@@ -108,6 +114,10 @@ pub struct TeachResult {
     pub planes: Vec<SavedPlane>,
     #[serde(skip)]
     pub edge: Option<EdgeResult>,
+    /// The seam, once two or more edges exist, and its robot path.
+    pub seam: Option<crate::seam::Seam>,
+    #[serde(skip)]
+    pub seam_path: Option<crate::seam::program::SeamPath>,
     #[serde(skip)]
     pub normal_frame: Option<NormalFrame>,
     pub path: Option<Path>,
@@ -152,6 +162,12 @@ pub struct Teacher {
     nf_frames: usize,
     planes: Vec<SavedPlane>,
     edge: Option<EdgeResult>,
+    /// Every edge of the seam after the first, in teaching order (the first is `edge`).
+    more_edges: Vec<EdgeResult>,
+    seam: Option<crate::seam::Seam>,
+    seam_path: Option<crate::seam::program::SeamPath>,
+    /// The operator ended the seam (or it closed): further faces are not added.
+    seam_done: bool,
     path: Option<Path>,
     jog: Vec<Twist>,
     jog_origin: Option<([f64; 3], f64)>,
@@ -198,6 +214,10 @@ impl Teacher {
             nf_frames: usize::MAX,
             planes: Vec::new(),
             edge: None,
+            more_edges: Vec::new(),
+            seam: None,
+            seam_path: None,
+            seam_done: false,
             path: None,
             jog: Vec::new(),
             jog_origin: None,
@@ -254,6 +274,7 @@ impl Teacher {
                 let s = e.segment(Method::Accurate);
                 (s.start, s.end)
             }),
+            seam: self.seam.as_ref().map(|s| s.points()).unwrap_or_default(),
             jog: self.shown_jog,
             link: self.o.link.clone(),
             fps: if self.loop_s > 0.0 {
@@ -399,8 +420,8 @@ impl Teacher {
                 tip_p,
                 ray_from,
             } => {
-                if self.planes.len() >= 2 {
-                    self.sm.event(t, "ignored", serde_json::json!({"reason": "two planes are saved already; rock undoes the last"}));
+                if self.seam_done {
+                    self.sm.event(t, "ignored", serde_json::json!({"reason": "the seam is finished; rock undoes its last face"}));
                     return Ok(());
                 }
                 let patch = self.o.grow.seed_patch as i64;
@@ -425,8 +446,10 @@ impl Teacher {
                         });
                         self.sm.planes_saved = self.planes.len();
                         self.sm.event(t, "plane_saved", serde_json::json!({"index": self.planes.len(), "seed": [seed.0, seed.1], "from": if away { "pointing ray" } else { "fingertip" }, "normal": plane.normal, "d": plane.d}));
-                        if self.planes.len() == 2 {
-                            self.make_edge(t);
+                        match self.planes.len() {
+                            2 => self.make_edge(t),
+                            n if n > 2 => self.add_seam_edge(t),
+                            _ => {}
                         }
                     }
                     Err(e) => self.sm.event(
@@ -436,10 +459,28 @@ impl Teacher {
                     ),
                 }
             }
+            Action::EndSeam => {
+                if self.edge.is_some() && !self.seam_done {
+                    self.seam_done = true;
+                    let corners = self.seam.as_ref().map(|s| s.points()).unwrap_or_else(|| {
+                        self.edge.as_ref().map(|e| {
+                            let s = e.segment(Method::Accurate);
+                            vec![s.start, s.end]
+                        }).unwrap_or_default()
+                    });
+                    let closed = self.seam.as_ref().is_some_and(|s| s.closed);
+                    self.sm.event(t, "seam_end", serde_json::json!({"corners": corners, "closed": closed}));
+                }
+            }
             Action::UndoPlane => {
                 if let Some(p) = self.planes.pop() {
-                    self.edge = None;
-                    self.path = None;
+                    self.seam_done = false;
+                    if self.more_edges.pop().is_some() {
+                        self.rebuild_seam(t);
+                    } else {
+                        self.edge = None;
+                        self.path = None;
+                    }
                     self.sm.planes_saved = self.planes.len();
                     self.sm.event(
                         t,
@@ -524,6 +565,68 @@ impl Teacher {
         }
     }
 
+    /// The next edge of a seam: the newest face against the one before it (chain) or the
+    /// first (reference); then the seam and its path again. A face whose edge cannot be found
+    /// is dropped, as for the second face.
+    fn add_seam_edge(&mut self, t: f64) {
+        let k = self.planes.len() - 1;
+        let [a, b] = crate::seam::edge_faces(self.o.seam_mode, k - 1);
+        let Some(nf) = self.nf.as_ref() else { return };
+        match find_edge(nf, &self.planes[a].region, &self.planes[b].region, &self.o.edge) {
+            Ok(e) => {
+                let s = *e.segment(Method::Accurate);
+                self.sm.event(t, "edge", serde_json::json!({"index": k, "faces": [a, b], "start": s.start, "end": s.end, "angle_deg": e.angle_deg, "edge_points": e.edge_points.len()}));
+                self.more_edges.push(e);
+                self.rebuild_seam(t);
+            }
+            Err(err) => {
+                let p = self.planes.pop();
+                self.sm.planes_saved = self.planes.len();
+                self.sm.event(t, "error", serde_json::json!({"message": err.to_string(), "dropped_seed": p.map(|p| p.seed)}));
+            }
+        }
+    }
+
+    /// The seam from the edges taught so far (none below two edges) and its robot path.
+    fn rebuild_seam(&mut self, t: f64) {
+        self.seam = None;
+        self.seam_path = None;
+        let Some(first) = self.edge.as_ref() else { return };
+        if self.more_edges.is_empty() {
+            return;
+        }
+        let all: Vec<&EdgeResult> = std::iter::once(first).chain(&self.more_edges).collect();
+        // Each face's plane as fitted for the first edge it is in.
+        let mut planes: Vec<Option<crate::plane::Plane>> = vec![None; self.planes.len()];
+        let mut edges = Vec::new();
+        for (i, e) in all.iter().enumerate() {
+            let faces = crate::seam::edge_faces(self.o.seam_mode, i);
+            for (j, f) in faces.iter().enumerate() {
+                planes[*f].get_or_insert(e.planes[j].plane);
+            }
+            let s = e.segment(Method::Accurate);
+            edges.push(crate::seam::SeamEdge { faces, start: s.start, end: s.end });
+        }
+        let planes: Vec<crate::plane::Plane> = planes
+            .into_iter()
+            .zip(&self.planes)
+            .map(|(p, saved)| p.unwrap_or(crate::plane::Plane { normal: saved.normal, d: saved.d }))
+            .collect();
+        let Some(seam) = crate::seam::build(self.o.seam_mode, planes, edges) else { return };
+        for w in &seam.warnings {
+            self.sm.event(t, "warning", serde_json::json!({"message": w}));
+        }
+        match crate::seam::program::seam_path(&seam, self.o.calib.as_ref(), self.o.offset, self.o.speed, self.o.blend_m) {
+            Ok(p) => self.seam_path = Some(p),
+            Err(err) => self.sm.event(t, "error", serde_json::json!({"message": format!("seam path: {err}")})),
+        }
+        if seam.closed && !self.seam_done {
+            self.seam_done = true;
+            self.sm.event(t, "seam_closed", serde_json::json!({"corners": seam.points()}));
+        }
+        self.seam = Some(seam);
+    }
+
     /// Ends the run.
     pub fn finish(self) -> TeachResult {
         TeachResult {
@@ -531,6 +634,8 @@ impl Teacher {
             events: self.sm.events,
             planes: self.planes,
             edge: self.edge,
+            seam: self.seam,
+            seam_path: self.seam_path,
             normal_frame: self.nf,
             path: self.path,
             jog: self.jog,
@@ -547,6 +652,30 @@ impl Teacher {
     /// The path, once both planes and their edge exist.
     pub fn path(&self) -> Option<&Path> {
         self.path.as_ref()
+    }
+
+    /// Confirms the face at image pixel `px` at time `t`, as a pointing fingertip touching it
+    /// would (for tools and tests that give seeds directly; the gate is not consulted).
+    pub fn confirm_at(&mut self, t: f64, px: [f64; 2]) -> Result<(), TeachError> {
+        let nf = self.normal_frame()?;
+        let i = (px[1].round() as usize) * nf.k.width as usize + px[0].round() as usize;
+        let tip_p = nf.vertices.get(i).map(|v| [v[0] as f64, v[1] as f64, v[2] as f64]).unwrap_or([0.0; 3]);
+        self.act(t, super::Action::SavePlane { tip_px: px, tip_p, ray_from: [0.0; 3] })
+    }
+
+    /// Undoes the last face, as `rock` does.
+    pub fn undo(&mut self, t: f64) -> Result<(), TeachError> {
+        self.act(t, super::Action::UndoPlane)
+    }
+
+    /// Ends the seam, as `pistol` does.
+    pub fn end_seam(&mut self, t: f64) -> Result<(), TeachError> {
+        self.act(t, super::Action::EndSeam)
+    }
+
+    /// The seam taught so far (two or more edges).
+    pub fn seam(&self) -> Option<&crate::seam::Seam> {
+        self.seam.as_ref()
     }
 
     /// The planes saved so far.

@@ -27,6 +27,8 @@ pub struct DisplayState {
     pub planes: Vec<(std::sync::Arc<Vec<bool>>, [i64; 2])>,
     /// The edge's corners (camera frame, metres) once found.
     pub edge: Option<([f64; 3], [f64; 3])>,
+    /// A seam's corners in order, once it has two edges (drawn instead of the edge).
+    pub seam: Vec<[f64; 3]>,
     /// While jogging: where the hand is (camera frame, metres), the direction it was moved
     /// (camera frame, unit) and the commanded speed, m/s.
     pub jog: Option<([f64; 3], [f64; 3], f64)>,
@@ -74,7 +76,9 @@ pub fn draw(f: &Frame, k: &Intrinsics, s: &DisplayState) -> Result<Canvas, Strin
             arrow(&mut c, a, b, JOG_RGB);
         }
     }
-    if let Some((a, b)) = s.edge {
+    if s.seam.len() > 2 {
+        super::overlay::polyline(&mut c, k, &s.seam);
+    } else if let Some((a, b)) = s.edge {
         if let (Some(a), Some(b)) = (k.project(a), k.project(b)) {
             c.line(a, b, [255, 255, 0]);
             c.circle(a, 6.0, [255, 255, 0]);

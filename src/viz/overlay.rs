@@ -23,7 +23,7 @@ pub fn normal_picture(normals: &[[f32; 4]]) -> Vec<u8> {
 /// Draws the paper's Fig. 5: the two regions tinted, edge points red, seeds and the segment.
 pub fn edge_overlay(
     nf: &crate::plane::NormalFrame,
-    regions: &[crate::plane::Region; 2],
+    regions: &[crate::plane::Region],
     e: Option<&crate::edge::EdgeResult>,
     m: crate::edge::Method,
     seeds: [(i64, i64); 2],
@@ -39,12 +39,14 @@ pub fn edge_overlay(
     for i in 0..k.len() {
         let px = &mut c.rgb[i * 3..i * 3 + 3];
         let g = ((px[0] as u32 + px[1] as u32 + px[2] as u32) / 6) as u8;
-        let tint = if regions[0].mask[i] {
-            [g / 2, g / 2, 200]
-        } else if regions[1].mask[i] {
-            [g / 2, 190, g / 2]
-        } else {
-            [g, g, g]
+        // Blue, green, then orange, violet, cyan for the further faces of a seam.
+        const TINTS: [[u8; 3]; 5] = [[0, 0, 200], [0, 190, 0], [230, 140, 0], [170, 60, 220], [0, 190, 190]];
+        let tint = match regions.iter().position(|r| r.mask[i]) {
+            Some(n) => {
+                let t = TINTS[n % TINTS.len()];
+                [t[0].max(g / 2), t[1].max(g / 2), t[2].max(g / 2)]
+            }
+            None => [g, g, g],
         };
         px.copy_from_slice(&tint);
     }
@@ -124,5 +126,18 @@ pub fn hand_overlay(
         if let Some(t) = d.pointing {
             c.line(t.px, px, [255, 128, 0]);
         }
+    }
+}
+
+/// Draws a seam's polyline (camera-frame corners) in yellow with a circle at every corner.
+pub fn polyline(c: &mut Canvas, k: &crate::frame::Intrinsics, pts: &[[f64; 3]]) {
+    let px: Vec<Option<[f64; 2]>> = pts.iter().map(|p| k.project(*p)).collect();
+    for w in px.windows(2) {
+        if let (Some(a), Some(b)) = (w[0], w[1]) {
+            c.line(a, b, [255, 255, 0]);
+        }
+    }
+    for p in px.iter().flatten() {
+        c.circle(*p, 5.0, [255, 255, 0]);
     }
 }

@@ -1,5 +1,5 @@
-//! Shared test helpers: the GPU context (lavapipe in CI), random depth frames with holes, and
-//! dumping images for inspection when a parity check fails.
+//! Shared test helpers: the GPU context (lavapipe in CI), random depth frames with holes,
+//! dumping images for inspection when a parity check fails, and golden files.
 #![allow(dead_code)]
 
 use pointpath::gpu::GpuContext;
@@ -68,5 +68,21 @@ pub fn dump(name: &str, w: u32, h: u32, a: &[f32], b: &[f32], scale: f32) {
     eprintln!(
         "wrote {name}_gpu.png and {name}_cpu.png to {}",
         dir.display()
+    );
+}
+
+/// Compares `got` with `tests/golden/NAME` (`POINTPATH_BLESS=1` rewrites the file).
+pub fn golden(name: &str, got: &str) {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/golden")
+        .join(name);
+    if std::env::var_os("POINTPATH_BLESS").is_some() {
+        std::fs::write(&path, got).unwrap();
+    }
+    let want = std::fs::read_to_string(&path)
+        .unwrap_or_else(|_| panic!("missing golden file {}", path.display()));
+    assert_eq!(
+        got, want,
+        "{name} differs from its golden file (POINTPATH_BLESS=1 rewrites it)"
     );
 }

@@ -1,0 +1,182 @@
+//! `eval seams`: seams of several edges on rendered scenes with truth, over independent noise
+//! per attempt: every corner's error (mean, mean + 3σ), the taught polyline's Hausdorff
+//! distance from the true one, and whether it closes when it should. The seeds are deep inside
+//! each true face (as a clean render shows it), so this measures planes, edges and corners, not
+//! the pointing (`eval hand` and `eval teach` measure that).
+
+use crate::edge::{find_edge, EdgeParams, Method};
+use crate::params::PreprocessConfig;
+use crate::plane::{grow_with_retry, GrowParams, Grower};
+use crate::scene::Scene;
+use crate::seam::{build, edge_faces, Seam, SeamEdge};
+use serde::Serialize;
+use std::sync::Arc;
+
+/// The figures of one scene.
+#[derive(Clone, Debug, Serialize)]
+pub struct SeamStats {
+    pub scene: String,
+    pub attempts: usize,
+    pub failures: usize,
+    /// Per corner of the true seam (in order): errors over the attempts, mm.
+    pub corner_errors_mm: Vec<Vec<f64>>,
+    /// Over every corner and attempt: mean and mean + 3σ, mm.
+    pub mean_mm: f64,
+    pub mean3s_mm: f64,
+    /// The worst corner's mean + 3σ, mm.
+    pub worst_corner_mean3s_mm: f64,
+    /// Hausdorff distance of each attempt's polyline from the true one, mm.
+    pub hausdorff_mm: Vec<f64>,
+    /// Attempts whose seam closed, and whether the true one does.
+    pub closed: usize,
+    pub should_close: bool,
+}
+
+fn mean_3s(v: &[f64]) -> (f64, f64) {
+    let n = v.len().max(1) as f64;
+    let m = v.iter().sum::<f64>() / n;
+    let var = v.iter().map(|e| (e - m).powi(2)).sum::<f64>() / (n - 1.0).max(1.0);
+    (m, m + 3.0 * var.sqrt())
+}
+
+/// The seam taught from `seeds` (one per face, in order) on the normal frame of the scene's
+/// first frames.
+fn teach(
+    nf: &crate::plane::NormalFrame,
+    seeds: &[(i64, i64)],
+    mode: crate::seam::SeamMode,
+    gpu: Option<&mut crate::gpu::grow::GpuGrower>,
+) -> Result<Seam, String> {
+    let (gp, ep) = (GrowParams::default(), EdgeParams::default());
+    let mut gpu = gpu;
+    let regions = seeds
+        .iter()
+        .map(|&s| grow_with_retry(nf, s, Grower::Parallel, &gp, ep.retry_relax, gpu.as_deref_mut()))
+        .collect::<Result<Vec<_>, _>>()
+        .map_err(|e| e.to_string())?;
+    let mut planes = vec![None; seeds.len()];
+    let mut edges = Vec::new();
+    for i in 0..seeds.len() - 1 {
+        let faces = edge_faces(mode, i);
+        let e = find_edge(nf, &regions[faces[0]], &regions[faces[1]], &ep)
+            .map_err(|e| format!("edge {i} (faces {faces:?}): {e}"))?;
+        for (j, f) in faces.iter().enumerate() {
+            planes[*f].get_or_insert(e.planes[j].plane);
+        }
+        let s = e.segment(Method::Accurate);
+        edges.push(SeamEdge { faces, start: s.start, end: s.end });
+    }
+    let planes = planes.into_iter().map(|p| p.ok_or("a face in no edge")).collect::<Result<Vec<_>, _>>()?;
+    build(mode, planes, edges).ok_or_else(|| "no edges".into())
+}
+
+/// Runs `attempts` renders (noise seed 1000 + attempt) of each scene.
+pub fn run(
+    scenes: &[&str],
+    attempts: usize,
+    gpu: Option<&Arc<crate::gpu::GpuContext>>,
+    progress: &indicatif::ProgressBar,
+) -> Result<Vec<SeamStats>, String> {
+    let cfg = PreprocessConfig::default();
+    let mut out = Vec::new();
+    for name in scenes {
+        let mut scene = Scene::builtin(name).map_err(|e| e.to_string())?;
+        let truth = scene
+            .true_seam()
+            .ok_or_else(|| format!("{name}: not a seam scene (it needs three or more teach faces)"))?;
+        let mode = scene.cfg.seam.unwrap_or_default();
+        let clean = scene.render(0).clean_m;
+        let seeds = scene
+            .cfg
+            .teach_faces
+            .clone()
+            .iter()
+            .map(|f| scene.face_seed(f, &clean).ok_or_else(|| format!("{name}: face {f} is not in view")))
+            .collect::<Result<Vec<_>, _>>()?;
+        let k = scene.intrinsics;
+        let mut grower = match gpu {
+            Some(c) => Some(crate::gpu::grow::GpuGrower::new(c.clone(), k.width, k.height).map_err(|e| e.to_string())?),
+            None => None,
+        };
+        let mut builder = crate::preprocess::NormalFrameBuilder::new(k, cfg, gpu).map_err(|e| e.to_string())?;
+        let want = truth.points();
+        let mut per_corner = vec![Vec::new(); want.len()];
+        let (mut hd, mut failures, mut closed) = (Vec::new(), 0, 0);
+        for a in 0..attempts {
+            scene.set_seed(1000 + a as u64);
+            let frames: Vec<Vec<u16>> = (0..cfg.frames as usize).map(|i| scene.render(i).frame.depth).collect();
+            let refs: Vec<&[u16]> = frames.iter().map(|f| f.as_slice()).collect();
+            let nf = builder.build(&refs).map_err(|e| e.to_string())?;
+            if let Some(g) = grower.as_mut() {
+                g.upload(&nf).map_err(|e| e.to_string())?;
+            }
+            match teach(&nf, &seeds, mode, grower.as_mut()) {
+                Ok(s) => {
+                    let got = s.points();
+                    if got.len() == want.len() {
+                        for (i, (g, w)) in got.iter().zip(&want).enumerate() {
+                            let d = ((g[0] - w[0]).powi(2) + (g[1] - w[1]).powi(2) + (g[2] - w[2]).powi(2)).sqrt();
+                            per_corner[i].push(d * 1000.0);
+                        }
+                        hd.push(crate::seam::hausdorff(&got, &want) * 1000.0);
+                        closed += s.closed as usize;
+                    } else {
+                        progress.println(format!("{name} attempt {a}: {} corners, the truth has {}", got.len(), want.len()));
+                        failures += 1;
+                    }
+                }
+                Err(e) => {
+                    progress.println(format!("{name} attempt {a}: {e}"));
+                    failures += 1;
+                }
+            }
+            progress.inc(1);
+        }
+        // A closed seam's first and last corner are one point: count it once.
+        if truth.closed {
+            per_corner.pop();
+        }
+        let all: Vec<f64> = per_corner.iter().flatten().copied().collect();
+        let (mean, mean3s) = mean_3s(&all);
+        let worst = per_corner.iter().map(|c| mean_3s(c).1).fold(0.0, f64::max);
+        out.push(SeamStats {
+            scene: name.to_string(),
+            attempts,
+            failures,
+            corner_errors_mm: per_corner,
+            mean_mm: mean,
+            mean3s_mm: mean3s,
+            worst_corner_mean3s_mm: worst,
+            hausdorff_mm: hd,
+            closed,
+            should_close: truth.closed,
+        });
+    }
+    Ok(out)
+}
+
+/// The table: one row per scene.
+pub fn table(rows: &[SeamStats]) -> String {
+    let mut s = format!(
+        "{:<22} {:>8} {:>8} {:>10} {:>12} {:>14} {:>15} {:>9}\n",
+        "scene", "attempts", "failed", "corner mm", "corner m+3σ", "worst corner", "hausdorff mm", "closed"
+    );
+    for r in rows {
+        let hmax = r.hausdorff_mm.iter().copied().fold(0.0, f64::max);
+        let hmean = r.hausdorff_mm.iter().sum::<f64>() / r.hausdorff_mm.len().max(1) as f64;
+        s += &format!(
+            "{:<22} {:>8} {:>8} {:>10.2} {:>12.2} {:>14.2} {:>7.2} / {:<5.2} {:>4}/{:<4}\n",
+            r.scene,
+            r.attempts,
+            r.failures,
+            r.mean_mm,
+            r.mean3s_mm,
+            r.worst_corner_mean3s_mm,
+            hmean,
+            hmax,
+            r.closed,
+            if r.should_close { r.attempts - r.failures } else { 0 }
+        );
+    }
+    s + "corner: every corner over every attempt; worst corner: the largest per-corner mean + 3σ; hausdorff: mean / max over attempts; closed: attempts that closed / that should\n"
+}
