@@ -41,7 +41,7 @@ fn mean_3s(v: &[f64]) -> (f64, f64) {
 
 /// The seam taught from `seeds` (one per face, in order) on the normal frame of the scene's
 /// first frames.
-fn teach(
+pub fn teach(
     nf: &crate::plane::NormalFrame,
     seeds: &[(i64, i64)],
     mode: crate::seam::SeamMode,
@@ -49,6 +49,11 @@ fn teach(
 ) -> Result<Seam, String> {
     let (gp, ep) = (GrowParams::default(), EdgeParams::default());
     let mut gpu = gpu;
+    // Onto the most planar valid patch nearby, as the teach loop does (dropouts on metal).
+    let seeds: Vec<(i64, i64)> = seeds
+        .iter()
+        .map(|&s| crate::teach::seed::snap(nf, s, crate::teach::run::SNAP_RADIUS_PX, gp.seed_patch as i64))
+        .collect();
     let regions = seeds
         .iter()
         .map(|&s| grow_with_retry(nf, s, Grower::Parallel, &gp, ep.retry_relax, gpu.as_deref_mut()))
@@ -121,12 +126,13 @@ pub fn run(
                         hd.push(crate::seam::hausdorff(&got, &want) * 1000.0);
                         closed += s.closed as usize;
                     } else {
-                        progress.println(format!("{name} attempt {a}: {} corners, the truth has {}", got.len(), want.len()));
+                        let msg = format!("{name} attempt {a}: {} corners, the truth has {}", got.len(), want.len());
+                        progress.suspend(|| eprintln!("{msg}"));
                         failures += 1;
                     }
                 }
                 Err(e) => {
-                    progress.println(format!("{name} attempt {a}: {e}"));
+                    progress.suspend(|| eprintln!("{name} attempt {a}: {e}"));
                     failures += 1;
                 }
             }

@@ -29,10 +29,9 @@ pub const MIN_CORNER_DET: f64 = 0.15;
 /// plane fitted to the wrong surface): metres.
 pub const MAX_CORNER_SHIFT_M: f64 = 0.05;
 
-/// A closed seam: the corner of its last and first edge lies within this of both free ends, or
-/// within half of that edge's measured length (an end walk that stopped early on a face at a
-/// grazing angle still closes; a corner beyond the room does not).
-pub const CLOSE_TOLERANCE_M: f64 = 0.02;
+/// How far beyond the seam's extent (the largest distance between its interior corners) the
+/// corner of its last and first edge may lie for the seam to close, as a multiple of it.
+pub const CLOSE_EXTENT: f64 = 1.5;
 
 /// One edge of a seam: the faces (indices into the seam's planes) and its ends as measured on
 /// its own (before the corners join it to its neighbours).
@@ -222,8 +221,8 @@ fn free_end(e: &SeamEdge, towards: [f64; 3]) -> [f64; 3] {
 }
 
 /// The seam through `edges` (in teaching order) on `planes`: interior corners by
-/// [`join`], the first and last edge's free ends, closed when the last edge meets the first
-/// within [`CLOSE_TOLERANCE_M`] of both free ends.
+/// [`join`], the first and last edge's free ends, closed when the last edge and the first meet
+/// at a well-conditioned corner ahead of both free ends (see [`CLOSE_EXTENT`]).
 pub fn build(mode: SeamMode, planes: Vec<Plane>, edges: Vec<SeamEdge>) -> Option<Seam> {
     let first = *edges.first()?;
     let last = *edges.last()?;
@@ -241,10 +240,17 @@ pub fn build(mode: SeamMode, planes: Vec<Plane>, edges: Vec<SeamEdge>) -> Option
     if edges.len() >= 3 {
         if let Some([a, b, c]) = three(&last, &first) {
             if let (Some(p), det) = corner3(&planes[a], &planes[b], &planes[c]) {
-                let near = |q: [f64; 3], e: &SeamEdge| {
-                    dist(p, q) <= CLOSE_TOLERANCE_M.max(0.5 * dist(e.start, e.end))
-                };
-                if near(start, &first) && near(end, &last) {
+                // The corner must lie ahead of both open ends, in the direction each edge runs
+                // away from its interior corner (its measured free end may stop short of it on
+                // a face with dropouts), and not beyond the seam's own size.
+                let (c1, cn) = (interior[0].p, interior[interior.len() - 1].p);
+                let ahead = |from: [f64; 3], free: [f64; 3]| (v(p) - v(from)).dot(&(v(free) - v(from))) > 0.0;
+                let extent = interior
+                    .iter()
+                    .flat_map(|a| interior.iter().map(move |b| dist(a.p, b.p)))
+                    .fold(0.0, f64::max);
+                let within = dist(p, c1).max(dist(p, cn)) <= CLOSE_EXTENT * extent;
+                if ahead(c1, start) && ahead(cn, end) && within {
                     closed = true;
                     let c = Corner { p, kind: CornerKind::ThreePlanes, det: Some(det) };
                     corners.push(c);
@@ -394,6 +400,21 @@ mod tests {
             assert!(dist(c.p, [w[0], w[1], 0.0]) < 1e-12, "{:?} vs {w:?}", c.p);
             assert_eq!(c.kind, CornerKind::ThreePlanes);
         }
+    }
+
+    #[test]
+    fn a_short_measured_first_edge_still_closes_and_a_u_shape_does_not() {
+        let (planes, mut edges) = tray();
+        // Dropouts: the first edge measured over 3 cm only, far from the closing corner.
+        edges[0].start = [0.15, 0.15, 0.0];
+        edges[0].end = [0.18, 0.15, 0.0];
+        let s = build(SeamMode::Reference, planes.clone(), edges.clone()).unwrap();
+        assert!(s.closed);
+        assert!(dist(s.corners[0].p, [-0.2, 0.15, 0.0]) < 1e-12);
+        // Three walls of four: the first and last walls are parallel, nothing closes.
+        let s = build(SeamMode::Reference, planes, edges[..3].to_vec()).unwrap();
+        assert!(!s.closed);
+        assert_eq!(s.corners.first().unwrap().kind, CornerKind::End);
     }
 
     #[test]
