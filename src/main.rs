@@ -81,8 +81,8 @@ enum Cmd {
         #[arg(long, default_value = "10")]
         view_every: usize,
         /// Play the input at its timestamps (as a camera would deliver it): a frame read more
-        /// than two frame periods late is dropped and counted (a live stream is not paced: its
-        /// reader keeps the two newest frames).
+        /// than four frame periods (133 ms) late is dropped and counted (a live stream is not
+        /// paced: its reader keeps the four newest frames).
         #[arg(long)]
         realtime: bool,
         /// Show the operator display in a window (needs a screen): the depth with the hand,

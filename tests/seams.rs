@@ -25,6 +25,23 @@ fn the_cardboard_tray_closes_with_corners_within_bounds() {
     assert!(h <= 3.0, "Hausdorff {h:.2} mm");
 }
 
+#[test]
+fn a_mixed_concave_and_convex_chain_stays_open_with_exact_interior_corners() {
+    // box_corner: table → front → right → top of a carton, chain mode. The two interior
+    // corners are where three fitted planes meet: `eval seams --attempts 20` has them within
+    // 1.4 mm; the bound is 3 mm. The free ends (end walks, 0–16 mm) are not bounded here.
+    let rows =
+        pointpath::eval::seams::run(&["box_corner"], 4, None, &indicatif::ProgressBar::hidden())
+            .unwrap();
+    let r = &rows[0];
+    assert_eq!(r.failures, 0);
+    assert!(!r.should_close && r.closed == 0);
+    assert_eq!(r.corner_errors_mm.len(), 4);
+    for c in &r.corner_errors_mm[1..3] {
+        assert!(c.iter().all(|&e| e <= 3.0), "{c:?}");
+    }
+}
+
 fn dist(a: [f64; 3], b: [f64; 3]) -> f64 {
     ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
 }

@@ -5,7 +5,7 @@ use crate::gpu::Backend;
 use std::path::Path;
 
 /// The scenes with a seam and truth.
-pub const SEAM_SCENES: [&str; 2] = ["tray", "tray_aluminium"];
+pub const SEAM_SCENES: [&str; 3] = ["tray", "tray_aluminium", "box_corner"];
 
 /// `pointpath eval seams`.
 pub fn eval_seams(

@@ -27,6 +27,9 @@ pub struct SeamStats {
     pub worst_corner_mean3s_mm: f64,
     /// Hausdorff distance of each attempt's polyline from the true one, mm.
     pub hausdorff_mm: Vec<f64>,
+    /// Engine time to grow every face, find every edge and build the seam, per attempt: an
+    /// upper bound on the work after the last confirm, which only adds one face. ms.
+    pub seam_ms: Vec<f64>,
     /// Attempts whose seam closed, and whether the true one does.
     pub closed: usize,
     pub should_close: bool,
@@ -106,7 +109,7 @@ pub fn run(
         let mut builder = crate::preprocess::NormalFrameBuilder::new(k, cfg, gpu).map_err(|e| e.to_string())?;
         let want = truth.points();
         let mut per_corner = vec![Vec::new(); want.len()];
-        let (mut hd, mut failures, mut closed) = (Vec::new(), 0, 0);
+        let (mut hd, mut failures, mut closed, mut seam_ms) = (Vec::new(), 0, 0, Vec::new());
         for a in 0..attempts {
             scene.set_seed(1000 + a as u64);
             let frames: Vec<Vec<u16>> = (0..cfg.frames as usize).map(|i| scene.render(i).frame.depth).collect();
@@ -115,7 +118,10 @@ pub fn run(
             if let Some(g) = grower.as_mut() {
                 g.upload(&nf).map_err(|e| e.to_string())?;
             }
-            match teach(&nf, &seeds, mode, grower.as_mut()) {
+            let t0 = std::time::Instant::now();
+            let taught = teach(&nf, &seeds, mode, grower.as_mut());
+            seam_ms.push(t0.elapsed().as_secs_f64() * 1000.0);
+            match taught {
                 Ok(s) => {
                     let got = s.points();
                     if got.len() == want.len() {
@@ -154,6 +160,7 @@ pub fn run(
             mean3s_mm: mean3s,
             worst_corner_mean3s_mm: worst,
             hausdorff_mm: hd,
+            seam_ms,
             closed,
             should_close: truth.closed,
         });
@@ -164,14 +171,14 @@ pub fn run(
 /// The table: one row per scene.
 pub fn table(rows: &[SeamStats]) -> String {
     let mut s = format!(
-        "{:<22} {:>8} {:>8} {:>10} {:>12} {:>14} {:>15} {:>9}\n",
-        "scene", "attempts", "failed", "corner mm", "corner m+3σ", "worst corner", "hausdorff mm", "closed"
+        "{:<22} {:>8} {:>8} {:>10} {:>12} {:>14} {:>15} {:>9} {:>9}\n",
+        "scene", "attempts", "failed", "corner mm", "corner m+3σ", "worst corner", "hausdorff mm", "closed", "seam ms"
     );
     for r in rows {
         let hmax = r.hausdorff_mm.iter().copied().fold(0.0, f64::max);
         let hmean = r.hausdorff_mm.iter().sum::<f64>() / r.hausdorff_mm.len().max(1) as f64;
         s += &format!(
-            "{:<22} {:>8} {:>8} {:>10.2} {:>12.2} {:>14.2} {:>7.2} / {:<5.2} {:>4}/{:<4}\n",
+            "{:<22} {:>8} {:>8} {:>10.2} {:>12.2} {:>14.2} {:>7.2} / {:<5.2} {:>4}/{:<4} {:>9.0}\n",
             r.scene,
             r.attempts,
             r.failures,
@@ -181,8 +188,13 @@ pub fn table(rows: &[SeamStats]) -> String {
             hmean,
             hmax,
             r.closed,
-            if r.should_close { r.attempts - r.failures } else { 0 }
+            if r.should_close { r.attempts - r.failures } else { 0 },
+            {
+                let mut t = r.seam_ms.clone();
+                t.sort_by(f64::total_cmp);
+                t.get(t.len() / 2).copied().unwrap_or(0.0)
+            }
         );
     }
-    s + "corner: every corner over every attempt; worst corner: the largest per-corner mean + 3σ; hausdorff: mean / max over attempts; closed: attempts that closed / that should\n"
+    s + "corner: every corner over every attempt; worst corner: the largest per-corner mean + 3σ; hausdorff: mean / max over attempts; closed: attempts that closed / that should; seam ms: median engine time for all faces and edges (the work after the last confirm is one face of it)\n"
 }

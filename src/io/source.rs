@@ -116,8 +116,10 @@ impl FrameSource for Buffered {
     }
 }
 
-/// How many frames a [`ReadAhead`] holds at most.
-pub const READ_AHEAD_FRAMES: usize = 2;
+/// How many frames a [`ReadAhead`] holds at most: 4, 133 ms at 30 frames/s, so that a
+/// confirmation's work (normal frame, region growing, edge: up to ~100 ms on 2 cores) delays
+/// the frames behind it instead of dropping them; the loop catches up within a few frames.
+pub const READ_AHEAD_FRAMES: usize = 4;
 
 type Item = Result<(Frame, std::time::Instant), IoError>;
 

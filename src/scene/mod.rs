@@ -38,7 +38,7 @@ pub enum SceneError {
 }
 
 /// The built-in scenes shipped in `scenes/`, compiled in so `pointpath teach` runs with no files.
-pub const BUILTIN: [(&str, &str); 9] = [
+pub const BUILTIN: [(&str, &str); 10] = [
     (
         "cardboard_box",
         include_str!("../../scenes/cardboard_box.toml"),
@@ -66,4 +66,5 @@ pub const BUILTIN: [(&str, &str); 9] = [
         "tray_aluminium",
         include_str!("../../scenes/tray_aluminium.toml"),
     ),
+    ("box_corner", include_str!("../../scenes/box_corner.toml")),
 ];

@@ -67,9 +67,9 @@ pub struct TeachOptions {
 }
 
 /// A frame read this much after its timestamp (relative to the first frame's) is dropped under
-/// `realtime`, ms: two frame periods at 30 frames/s, the two frames a live reader
-/// ([`crate::io::ReadAhead`]) keeps waiting before it drops the oldest.
-pub const LATE_MS: f64 = 66.7;
+/// `realtime`, ms: as many frame periods at 30 frames/s as a live reader
+/// ([`crate::io::ReadAhead`]) keeps frames waiting before it drops the oldest.
+pub const LATE_MS: f64 = crate::io::source::READ_AHEAD_FRAMES as f64 * 1000.0 / 30.0;
 
 impl Default for TeachOptions {
     fn default() -> Self {
