@@ -16,33 +16,59 @@ struct Xvfb {
 }
 
 impl Drop for Xvfb {
+    /// SIGTERM first, so that the server removes its lock file and socket; SIGKILL after 2 s.
     fn drop(&mut self) {
+        let _ = Command::new("kill")
+            .args(["-TERM", &self.child.id().to_string()])
+            .status();
+        let t0 = Instant::now();
+        while t0.elapsed() < Duration::from_secs(2) {
+            if let Ok(Some(_)) = self.child.try_wait() {
+                return;
+            }
+            std::thread::sleep(Duration::from_millis(20));
+        }
         let _ = self.child.kill();
         let _ = self.child.wait();
     }
 }
 
+/// Starts Xvfb on a free display: a candidate whose server exits at once (the number is taken)
+/// is skipped, and the server counts as up only once it answers (`xwininfo -root`), not when
+/// its socket exists (a stale socket from an earlier server would race the window).
 fn start_xvfb() -> Xvfb {
-    let n = (0..200)
-        .map(|i| 140 + (std::process::id() as usize + i) % 200)
-        .find(|n| !Path::new(&format!("/tmp/.X{n}-lock")).exists())
-        .expect("a free X display number");
-    let child = Command::new("Xvfb")
-        .args([format!(":{n}"), "-screen".into(), "0".into(), "800x600x24".into(), "-nolisten".into(), "tcp".into()])
-        .stdout(Stdio::null())
-        .stderr(Stdio::null())
-        .spawn()
-        .expect("Xvfb runs (the test script installs the xvfb package)");
-    let sock = PathBuf::from(format!("/tmp/.X11-unix/X{n}"));
-    let t0 = Instant::now();
-    while !sock.exists() {
-        assert!(t0.elapsed() < Duration::from_secs(20), "Xvfb :{n} did not start");
-        std::thread::sleep(Duration::from_millis(50));
+    for i in 0..40 {
+        let n = 140 + (std::process::id() as usize + 7 * i) % 200;
+        if Path::new(&format!("/tmp/.X{n}-lock")).exists() {
+            continue;
+        }
+        let display = format!(":{n}");
+        let mut child = Command::new("Xvfb")
+            .args([display.as_str(), "-screen", "0", "800x600x24", "-nolisten", "tcp"])
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            .spawn()
+            .expect("Xvfb runs (the test script installs the xvfb package)");
+        let t0 = Instant::now();
+        while t0.elapsed() < Duration::from_secs(20) {
+            if child.try_wait().unwrap().is_some() {
+                break;
+            }
+            let up = Command::new("xwininfo")
+                .args(["-root", "-display", &display])
+                .stdout(Stdio::null())
+                .stderr(Stdio::null())
+                .status()
+                .is_ok_and(|s| s.success());
+            if up {
+                return Xvfb { child, display };
+            }
+            std::thread::sleep(Duration::from_millis(50));
+        }
+        let _ = child.kill();
+        let _ = child.wait();
     }
-    Xvfb {
-        child,
-        display: format!(":{n}"),
-    }
+    panic!("no Xvfb display could be started");
 }
 
 /// The window's geometry (x, y, width, height) on the root window, once it is mapped.
@@ -108,42 +134,55 @@ fn to_window(shot: &Rgb, twin: &Rgb, x: u32, y: u32) -> [u8; 3] {
 #[test]
 fn the_window_shows_the_menu_and_the_pause_where_the_png_twin_has_them() {
     use pointpath::viz::display::{PAUSED_RGB, TILE_LIT_RGB, TILE_RGB};
-    let x = start_xvfb();
-    let tmp = tempfile::tempdir().unwrap();
-    let twin_dir = tmp.path().join("twin");
-    let mut child = Command::new(env!("CARGO_BIN_EXE_pointpath"))
-        .args(["teach", "menu_jog", "--view", "--realtime", "--backend", "cpu", "--view-every", "1"])
-        .arg("--view-png")
-        .arg(&twin_dir)
-        .arg("--out")
-        .arg(tmp.path().join("out"))
-        .env("DISPLAY", &x.display)
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    // Screenshots of the window while it runs.
-    let mut shots = Vec::new();
-    let t0 = Instant::now();
-    while child.try_wait().unwrap().is_none() {
-        assert!(t0.elapsed() < Duration::from_secs(240), "teach --view did not end");
-        if let Some((wx, wy, ww, wh)) = window_rect(&x.display) {
-            let p = tmp.path().join(format!("shot{:03}.png", shots.len()));
-            let ok = Command::new("import")
-                .args(["-display", &x.display, "-window", "root", "-crop"])
-                .arg(format!("{ww}x{wh}+{wx}+{wy}"))
-                .arg(&p)
-                .status()
-                .is_ok_and(|s| s.success());
-            if ok {
-                if let Ok(im) = image::open(&p) {
-                    shots.push(im.to_rgb8());
+    // One retry with a fresh server when the window could not reach it at all (seen twice in
+    // about fifteen runs on this 2-core machine, cause not found); any other failure is the
+    // test's.
+    let mut attempt = 0;
+    let (out, shots, twin_dir, _tmp) = loop {
+        attempt += 1;
+        let x = start_xvfb();
+        let tmp = tempfile::tempdir().unwrap();
+        let twin_dir = tmp.path().join("twin");
+        let mut child = Command::new(env!("CARGO_BIN_EXE_pointpath"))
+            .args(["teach", "menu_jog", "--view", "--realtime", "--backend", "cpu", "--view-every", "1"])
+            .arg("--view-png")
+            .arg(&twin_dir)
+            .arg("--out")
+            .arg(tmp.path().join("out"))
+            .env("DISPLAY", &x.display)
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap();
+        // Screenshots of the window while it runs.
+        let mut shots = Vec::new();
+        let t0 = Instant::now();
+        while child.try_wait().unwrap().is_none() {
+            assert!(t0.elapsed() < Duration::from_secs(240), "teach --view did not end");
+            if let Some((wx, wy, ww, wh)) = window_rect(&x.display) {
+                let p = tmp.path().join(format!("shot{:03}.png", shots.len()));
+                let ok = Command::new("import")
+                    .args(["-display", &x.display, "-window", "root", "-crop"])
+                    .arg(format!("{ww}x{wh}+{wx}+{wy}"))
+                    .arg(&p)
+                    .status()
+                    .is_ok_and(|s| s.success());
+                if ok {
+                    if let Ok(im) = image::open(&p) {
+                        shots.push(im.to_rgb8());
+                    }
                 }
             }
+            std::thread::sleep(Duration::from_millis(100));
         }
-        std::thread::sleep(Duration::from_millis(100));
-    }
-    let out = child.wait_with_output().unwrap();
+        let out = child.wait_with_output().unwrap();
+        let err = String::from_utf8_lossy(&out.stderr).to_string();
+        if attempt < 2 && err.contains("Failed to open connection to X server") {
+            eprintln!("the window could not connect to Xvfb {}; once more with a new server", x.display);
+            continue;
+        }
+        break (out, shots, twin_dir, tmp);
+    };
     let stdout = String::from_utf8_lossy(&out.stdout);
     assert!(
         stdout.contains("display:") && stdout.contains("menu_open") && stdout.contains("paused"),
