@@ -28,11 +28,20 @@ fn a_slow_display_drops_pictures_but_the_loop_processes_every_frame() {
     let bar = indicatif::ProgressBar::hidden();
     let mut plain = frames("cardboard_box");
     let n = plain.len_hint().unwrap();
-    let (want, _) = run_source(&mut plain, TeachOptions::default(), false, None, &bar, None).unwrap();
+    let (want, _) =
+        run_source(&mut plain, TeachOptions::default(), false, None, &bar, None).unwrap();
     // A display that needs 150 ms per picture (4.5 frame periods).
     let (link, sink) = spawn_sink(Duration::from_millis(150));
     let mut src = frames("cardboard_box");
-    let (r, stop) = run_source(&mut src, TeachOptions::default(), false, None, &bar, Some(link)).unwrap();
+    let (r, stop) = run_source(
+        &mut src,
+        TeachOptions::default(),
+        false,
+        None,
+        &bar,
+        Some(link),
+    )
+    .unwrap();
     assert!(stop.is_none());
     let shown = sink.join().unwrap();
     let (sent, dropped) = r.display.unwrap();
@@ -108,7 +117,15 @@ fn quitting_from_the_display_ends_the_run_and_keeps_what_was_taught() {
     let n = src.len_hint().unwrap();
     let (link, end) = channel();
     end.cmd.send(Command::Quit).unwrap();
-    let (r, stop) = run_source(&mut src, TeachOptions::default(), false, None, &bar, Some(link)).unwrap();
+    let (r, stop) = run_source(
+        &mut src,
+        TeachOptions::default(),
+        false,
+        None,
+        &bar,
+        Some(link),
+    )
+    .unwrap();
     assert!(stop.is_none());
     assert!(r.quit);
     assert_eq!(r.frames, 1, "stopped after the first of {n} frames");
@@ -116,7 +133,15 @@ fn quitting_from_the_display_ends_the_run_and_keeps_what_was_taught() {
     let mut src = frames("cardboard_box");
     let (link, end) = channel();
     drop(end);
-    let (r, _) = run_source(&mut src, TeachOptions::default(), false, None, &bar, Some(link)).unwrap();
+    let (r, _) = run_source(
+        &mut src,
+        TeachOptions::default(),
+        false,
+        None,
+        &bar,
+        Some(link),
+    )
+    .unwrap();
     assert!(r.quit && r.frames == 1);
 }
 
@@ -175,9 +200,17 @@ fn a_live_reader_keeps_only_fresh_frames_and_a_lossless_one_keeps_all() {
     };
     let (got, [late, startup]) = take_all(true);
     assert!(got.len() < 100, "{} of 200 kept", got.len());
-    assert_eq!(got.len() + late + startup, 200, "every frame kept or counted");
+    assert_eq!(
+        got.len() + late + startup,
+        200,
+        "every frame kept or counted"
+    );
     assert!(got.windows(2).all(|w| w[0] < w[1]), "in order");
-    assert_eq!(*got.last().unwrap(), 199, "the newest frame is never dropped");
+    assert_eq!(
+        *got.last().unwrap(),
+        199,
+        "the newest frame is never dropped"
+    );
     let (got, [late, startup]) = take_all(false);
     assert_eq!(got, (0..200).collect::<Vec<_>>());
     assert_eq!(late + startup, 0);

@@ -66,7 +66,6 @@ fn hand_worked_pose_conventions() {
     assert!((back.matrix() - m).norm() < 1e-12);
 }
 
-
 #[test]
 fn writers_match_their_golden_files() {
     let p = hand_worked();

@@ -15,12 +15,18 @@ use pointpath::teach::run::{TeachOptions, Teacher};
 fn the_cardboard_tray_closes_with_corners_within_bounds() {
     // Bounds: the targets for the cardboard tray (corner mean 2 mm, mean + 3σ 5 mm,
     // Hausdorff 3 mm, closed). `eval seams --attempts 20` measures 0.6 / 1.7 / 1.9 mm.
-    let rows = pointpath::eval::seams::run(&["tray"], 6, None, &indicatif::ProgressBar::hidden()).unwrap();
+    let rows =
+        pointpath::eval::seams::run(&["tray"], 6, None, &indicatif::ProgressBar::hidden()).unwrap();
     let r = &rows[0];
     assert_eq!(r.failures, 0);
     assert!(r.should_close && r.closed == 6, "{} of 6 closed", r.closed);
     assert_eq!(r.corner_errors_mm.len(), 4, "four corners");
-    assert!(r.mean_mm <= 2.0 && r.mean3s_mm <= 5.0, "{:.2} / {:.2}", r.mean_mm, r.mean3s_mm);
+    assert!(
+        r.mean_mm <= 2.0 && r.mean3s_mm <= 5.0,
+        "{:.2} / {:.2}",
+        r.mean_mm,
+        r.mean3s_mm
+    );
     let h = r.hausdorff_mm.iter().copied().fold(0.0, f64::max);
     assert!(h <= 3.0, "Hausdorff {h:.2} mm");
 }
@@ -108,7 +114,6 @@ fn undo_and_a_pause_in_the_middle_of_a_seam_keep_what_was_taught() {
     assert!(r.seam_path.unwrap().closed);
 }
 
-
 #[test]
 fn seam_programs_with_blends_match_their_golden_files() {
     use pointpath::plane::Plane;
@@ -116,13 +121,30 @@ fn seam_programs_with_blends_match_their_golden_files() {
     // A hand-worked open seam: a floor z = 1.5 (camera frame, normal toward the camera) and two
     // walls meeting it at right angles, edges 0.3 and 0.2 m long, reference mode.
     let planes = vec![
-        Plane { normal: [0.0, 0.0, -1.0], d: 1.5 },
-        Plane { normal: [0.0, -1.0, 0.0], d: 0.1 },
-        Plane { normal: [-1.0, 0.0, 0.0], d: 0.2 },
+        Plane {
+            normal: [0.0, 0.0, -1.0],
+            d: 1.5,
+        },
+        Plane {
+            normal: [0.0, -1.0, 0.0],
+            d: 0.1,
+        },
+        Plane {
+            normal: [-1.0, 0.0, 0.0],
+            d: 0.2,
+        },
     ];
     let edges = vec![
-        SeamEdge { faces: [0, 1], start: [-0.1, 0.1, 1.5], end: [0.199, 0.1, 1.5] },
-        SeamEdge { faces: [0, 2], start: [0.2, 0.099, 1.5], end: [0.2, -0.1, 1.5] },
+        SeamEdge {
+            faces: [0, 1],
+            start: [-0.1, 0.1, 1.5],
+            end: [0.199, 0.1, 1.5],
+        },
+        SeamEdge {
+            faces: [0, 2],
+            start: [0.2, 0.099, 1.5],
+            end: [0.2, -0.1, 1.5],
+        },
     ];
     let seam = build(SeamMode::Reference, planes, edges).unwrap();
     assert!(!seam.closed && seam.warnings.is_empty());
@@ -135,7 +157,12 @@ fn seam_programs_with_blends_match_their_golden_files() {
     // approach, start, two blend targets at the corner, end, retreat.
     assert_eq!(p.waypoints.len(), 6);
     assert!((p.waypoints[2].blend_m - 0.0025).abs() < 1e-12);
-    for (f, ext) in [(Format::Urscript, "script"), (Format::Krl, "src"), (Format::Rapid, "mod"), (Format::Json, "json")] {
+    for (f, ext) in [
+        (Format::Urscript, "script"),
+        (Format::Krl, "src"),
+        (Format::Rapid, "mod"),
+        (Format::Json, "json"),
+    ] {
         golden(&format!("seam.{ext}"), &write(f, &p, &seam));
     }
 }

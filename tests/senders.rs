@@ -67,7 +67,11 @@ fn assert_same(a: &[pointpath::frame::Frame], b: &[pointpath::frame::Frame], wha
     assert_eq!(a.len(), b.len(), "{what}: frame count");
     for (x, y) in a.iter().zip(b) {
         assert_eq!((x.index, x.t_ms), (y.index, y.t_ms), "{what}");
-        assert!(x.depth == y.depth, "{what}: frame {} depth differs", x.index);
+        assert!(
+            x.depth == y.depth,
+            "{what}: frame {} depth differs",
+            x.index
+        );
         // JSON written by Python and read back: the same numbers to the last digit.
         assert_eq!(x.bodies, y.bodies, "{what}: frame {} bodies", x.index);
     }
@@ -95,7 +99,11 @@ fn every_sender_replays_a_session_frame_for_frame() {
     }
     // The standard-library PNG decoder (no Pillow) gives the same depth.
     let s3 = session(tmp.path(), 3);
-    assert_same(&replayed("realsense.py", &s3, true), &recorded(&s3), "pure PNG");
+    assert_same(
+        &replayed("realsense.py", &s3, true),
+        &recorded(&s3),
+        "pure PNG",
+    );
 }
 
 #[test]
@@ -111,7 +119,10 @@ fn a_sender_without_its_camera_library_says_what_to_install() {
         let err = String::from_utf8_lossy(&out.stderr);
         assert_eq!(out.status.code(), Some(2), "{script}: {err}");
         assert!(err.contains("error:"), "{script}: {err}");
-        assert!(out.stdout.is_empty(), "{script}: wrote a stream without a camera");
+        assert!(
+            out.stdout.is_empty(),
+            "{script}: wrote a stream without a camera"
+        );
     }
 }
 
@@ -145,5 +156,8 @@ fn a_replayed_session_over_loopback_teaches_what_the_recording_teaches() {
     let ev = |r: &pointpath::teach::run::TeachResult| serde_json::to_string(&r.events).unwrap();
     assert_eq!(ev(&got.result), ev(&want.result));
     let (a, b) = (got.result.path.unwrap(), want.result.path.unwrap());
-    assert_eq!(serde_json::to_string(&a).unwrap(), serde_json::to_string(&b).unwrap());
+    assert_eq!(
+        serde_json::to_string(&a).unwrap(),
+        serde_json::to_string(&b).unwrap()
+    );
 }

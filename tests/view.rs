@@ -44,7 +44,14 @@ fn start_xvfb() -> Xvfb {
         }
         let display = format!(":{n}");
         let mut child = Command::new("Xvfb")
-            .args([display.as_str(), "-screen", "0", "800x600x24", "-nolisten", "tcp"])
+            .args([
+                display.as_str(),
+                "-screen",
+                "0",
+                "800x600x24",
+                "-nolisten",
+                "tcp",
+            ])
             .stdout(Stdio::null())
             .stderr(Stdio::null())
             .spawn()
@@ -100,7 +107,8 @@ fn near(a: [u8; 3], b: [u8; 3], tol: i32) -> bool {
 }
 
 fn px(im: &Rgb, x: u32, y: u32) -> [u8; 3] {
-    im.get_pixel(x.min(im.width() - 1), y.min(im.height() - 1)).0
+    im.get_pixel(x.min(im.width() - 1), y.min(im.height() - 1))
+        .0
 }
 
 /// The first twin picture for which `pick` holds.
@@ -144,7 +152,16 @@ fn the_window_shows_the_menu_and_the_pause_where_the_png_twin_has_them() {
         let tmp = tempfile::tempdir().unwrap();
         let twin_dir = tmp.path().join("twin");
         let mut child = Command::new(env!("CARGO_BIN_EXE_pointpath"))
-            .args(["teach", "menu_jog", "--view", "--realtime", "--backend", "cpu", "--view-every", "1"])
+            .args([
+                "teach",
+                "menu_jog",
+                "--view",
+                "--realtime",
+                "--backend",
+                "cpu",
+                "--view-every",
+                "1",
+            ])
             .arg("--view-png")
             .arg(&twin_dir)
             .arg("--out")
@@ -158,7 +175,10 @@ fn the_window_shows_the_menu_and_the_pause_where_the_png_twin_has_them() {
         let mut shots = Vec::new();
         let t0 = Instant::now();
         while child.try_wait().unwrap().is_none() {
-            assert!(t0.elapsed() < Duration::from_secs(240), "teach --view did not end");
+            assert!(
+                t0.elapsed() < Duration::from_secs(240),
+                "teach --view did not end"
+            );
             if let Some((wx, wy, ww, wh)) = window_rect(&x.display) {
                 let p = tmp.path().join(format!("shot{:03}.png", shots.len()));
                 let ok = Command::new("import")
@@ -178,7 +198,10 @@ fn the_window_shows_the_menu_and_the_pause_where_the_png_twin_has_them() {
         let out = child.wait_with_output().unwrap();
         let err = String::from_utf8_lossy(&out.stderr).to_string();
         if attempt < 2 && err.contains("Failed to open connection to X server") {
-            eprintln!("the window could not connect to Xvfb {}; once more with a new server", x.display);
+            eprintln!(
+                "the window could not connect to Xvfb {}; once more with a new server",
+                x.display
+            );
             continue;
         }
         break (out, shots, twin_dir, tmp);
@@ -199,11 +222,20 @@ fn the_window_shows_the_menu_and_the_pause_where_the_png_twin_has_them() {
         .count() as u32;
     assert!(bar > 10 && bar < h / 3, "banner height {bar}");
     let menu = twin_where(&twin_dir, |im| px(im, 8, im.height() - 8) == TILE_RGB);
-    assert_eq!(px(&menu, w - 8, h - 8), TILE_LIT_RGB, "the right tile is lit");
+    assert_eq!(
+        px(&menu, w - 8, h - 8),
+        TILE_LIT_RGB,
+        "the right tile is lit"
+    );
 
     // A screenshot with the banner across the window's top, and depth below it.
     let banner_pts: Vec<(u32, u32)> = (0..5)
-        .flat_map(|i| [(w * 9 / 10 + i * w / 60, 2), (w * 9 / 10 + i * w / 60, bar - 3)])
+        .flat_map(|i| {
+            [
+                (w * 9 / 10 + i * w / 60, 2),
+                (w * 9 / 10 + i * w / 60, bar - 3),
+            ]
+        })
         .collect();
     let has_banner = |s: &Rgb| {
         banner_pts
@@ -220,7 +252,11 @@ fn the_window_shows_the_menu_and_the_pause_where_the_png_twin_has_them() {
     let has_menu = |s: &Rgb| {
         tile_pts.iter().all(|&(x, y)| {
             near(to_window(s, &menu, x, y), px(&menu, x, y), 8)
-                && near(to_window(s, &menu, w - 1 - x, y), px(&menu, w - 1 - x, y), 8)
+                && near(
+                    to_window(s, &menu, w - 1 - x, y),
+                    px(&menu, w - 1 - x, y),
+                    8,
+                )
         })
     };
     let first_menu = shots
@@ -236,6 +272,10 @@ fn the_window_shows_the_menu_and_the_pause_where_the_png_twin_has_them() {
             .collect();
         let mean = lum.iter().sum::<f64>() / lum.len() as f64;
         let var = lum.iter().map(|l| (l - mean).powi(2)).sum::<f64>() / lum.len() as f64;
-        assert!(var.sqrt() > 20.0, "screenshot {i} is blank (σ {:.1})", var.sqrt());
+        assert!(
+            var.sqrt() > 20.0,
+            "screenshot {i} is blank (σ {:.1})",
+            var.sqrt()
+        );
     }
 }

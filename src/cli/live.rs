@@ -58,7 +58,10 @@ fn median_p99(v: &[f64]) -> [f64; 2] {
 }
 
 /// Every frame of `spec`, in memory.
-fn load(spec: &str, show: bool) -> Result<(crate::frame::Intrinsics, Vec<Frame>, String), CliError> {
+fn load(
+    spec: &str,
+    show: bool,
+) -> Result<(crate::frame::Intrinsics, Vec<Frame>, String), CliError> {
     let mut frames = Vec::new();
     let mut read = |src: &mut dyn FrameSource| -> Result<_, CliError> {
         let bar = progress(src.len_hint().unwrap_or(0) as u64, show, "loading");

@@ -6,16 +6,16 @@
 
 mod eval;
 mod live;
-mod seam;
 mod perception;
 mod robot;
+mod seam;
 mod teach;
 
 pub use eval::{bench, eval_corners, eval_edges, eval_hand, eval_teach};
 pub use live::{eval_live, LiveCli, LiveReport};
-pub use seam::{eval_seams, SEAM_SCENES};
 pub use perception::{edge, hand, preprocess};
 pub use robot::{calibrate, program, ProgramCli};
+pub use seam::{eval_seams, SEAM_SCENES};
 pub use teach::{stream, teach, teach_run, TeachCli, TeachRun};
 
 use crate::io::{self, InputOptions};

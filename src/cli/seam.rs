@@ -21,7 +21,8 @@ pub fn eval_seams(
     let ctx = crate::gpu::select(backend)?;
     let bar = progress((attempts * SEAM_SCENES.len()) as u64, show, "attempts");
     let t0 = std::time::Instant::now();
-    let rows = seams::run(&SEAM_SCENES, attempts.max(1), ctx.as_ref(), &bar).map_err(CliError::Usage)?;
+    let rows =
+        seams::run(&SEAM_SCENES, attempts.max(1), ctx.as_ref(), &bar).map_err(CliError::Usage)?;
     bar.finish_and_clear();
     let mut out = format!(
         "Seams of several edges, {attempts} attempts per scene (independent noise; seeds inside the true faces), on {}, {:.1} s\n\n",

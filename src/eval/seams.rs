@@ -55,11 +55,27 @@ pub fn teach(
     // Onto the most planar valid patch nearby, as the teach loop does (dropouts on metal).
     let seeds: Vec<(i64, i64)> = seeds
         .iter()
-        .map(|&s| crate::teach::seed::snap(nf, s, crate::teach::run::SNAP_RADIUS_PX, gp.seed_patch as i64))
+        .map(|&s| {
+            crate::teach::seed::snap(
+                nf,
+                s,
+                crate::teach::run::SNAP_RADIUS_PX,
+                gp.seed_patch as i64,
+            )
+        })
         .collect();
     let regions = seeds
         .iter()
-        .map(|&s| grow_with_retry(nf, s, Grower::Parallel, &gp, ep.retry_relax, gpu.as_deref_mut()))
+        .map(|&s| {
+            grow_with_retry(
+                nf,
+                s,
+                Grower::Parallel,
+                &gp,
+                ep.retry_relax,
+                gpu.as_deref_mut(),
+            )
+        })
         .collect::<Result<Vec<_>, _>>()
         .map_err(|e| e.to_string())?;
     let mut planes = vec![None; seeds.len()];
@@ -72,9 +88,16 @@ pub fn teach(
             planes[*f].get_or_insert(e.planes[j].plane);
         }
         let s = e.segment(Method::Accurate);
-        edges.push(SeamEdge { faces, start: s.start, end: s.end });
+        edges.push(SeamEdge {
+            faces,
+            start: s.start,
+            end: s.end,
+        });
     }
-    let planes = planes.into_iter().map(|p| p.ok_or("a face in no edge")).collect::<Result<Vec<_>, _>>()?;
+    let planes = planes
+        .into_iter()
+        .map(|p| p.ok_or("a face in no edge"))
+        .collect::<Result<Vec<_>, _>>()?;
     build(mode, planes, edges).ok_or_else(|| "no edges".into())
 }
 
@@ -89,9 +112,9 @@ pub fn run(
     let mut out = Vec::new();
     for name in scenes {
         let mut scene = Scene::builtin(name).map_err(|e| e.to_string())?;
-        let truth = scene
-            .true_seam()
-            .ok_or_else(|| format!("{name}: not a seam scene (it needs three or more teach faces)"))?;
+        let truth = scene.true_seam().ok_or_else(|| {
+            format!("{name}: not a seam scene (it needs three or more teach faces)")
+        })?;
         let mode = scene.cfg.seam.unwrap_or_default();
         let clean = scene.render(0).clean_m;
         let seeds = scene
@@ -99,20 +122,30 @@ pub fn run(
             .teach_faces
             .clone()
             .iter()
-            .map(|f| scene.face_seed(f, &clean).ok_or_else(|| format!("{name}: face {f} is not in view")))
+            .map(|f| {
+                scene
+                    .face_seed(f, &clean)
+                    .ok_or_else(|| format!("{name}: face {f} is not in view"))
+            })
             .collect::<Result<Vec<_>, _>>()?;
         let k = scene.intrinsics;
         let mut grower = match gpu {
-            Some(c) => Some(crate::gpu::grow::GpuGrower::new(c.clone(), k.width, k.height).map_err(|e| e.to_string())?),
+            Some(c) => Some(
+                crate::gpu::grow::GpuGrower::new(c.clone(), k.width, k.height)
+                    .map_err(|e| e.to_string())?,
+            ),
             None => None,
         };
-        let mut builder = crate::preprocess::NormalFrameBuilder::new(k, cfg, gpu).map_err(|e| e.to_string())?;
+        let mut builder =
+            crate::preprocess::NormalFrameBuilder::new(k, cfg, gpu).map_err(|e| e.to_string())?;
         let want = truth.points();
         let mut per_corner = vec![Vec::new(); want.len()];
         let (mut hd, mut failures, mut closed, mut seam_ms) = (Vec::new(), 0, 0, Vec::new());
         for a in 0..attempts {
             scene.set_seed(1000 + a as u64);
-            let frames: Vec<Vec<u16>> = (0..cfg.frames as usize).map(|i| scene.render(i).frame.depth).collect();
+            let frames: Vec<Vec<u16>> = (0..cfg.frames as usize)
+                .map(|i| scene.render(i).frame.depth)
+                .collect();
             let refs: Vec<&[u16]> = frames.iter().map(|f| f.as_slice()).collect();
             let nf = builder.build(&refs).map_err(|e| e.to_string())?;
             if let Some(g) = grower.as_mut() {
@@ -126,13 +159,20 @@ pub fn run(
                     let got = s.points();
                     if got.len() == want.len() {
                         for (i, (g, w)) in got.iter().zip(&want).enumerate() {
-                            let d = ((g[0] - w[0]).powi(2) + (g[1] - w[1]).powi(2) + (g[2] - w[2]).powi(2)).sqrt();
+                            let d = ((g[0] - w[0]).powi(2)
+                                + (g[1] - w[1]).powi(2)
+                                + (g[2] - w[2]).powi(2))
+                            .sqrt();
                             per_corner[i].push(d * 1000.0);
                         }
                         hd.push(crate::seam::hausdorff(&got, &want) * 1000.0);
                         closed += s.closed as usize;
                     } else {
-                        let msg = format!("{name} attempt {a}: {} corners, the truth has {}", got.len(), want.len());
+                        let msg = format!(
+                            "{name} attempt {a}: {} corners, the truth has {}",
+                            got.len(),
+                            want.len()
+                        );
                         progress.suspend(|| eprintln!("{msg}"));
                         failures += 1;
                     }
@@ -172,12 +212,21 @@ pub fn run(
 pub fn table(rows: &[SeamStats]) -> String {
     let mut s = format!(
         "{:<22} {:>8} {:>8} {:>10} {:>12} {:>14} {:>15} {:>9} {:>9}\n",
-        "scene", "attempts", "failed", "corner mm", "corner m+3σ", "worst corner", "hausdorff mm", "closed", "seam ms"
+        "scene",
+        "attempts",
+        "failed",
+        "corner mm",
+        "corner m+3σ",
+        "worst corner",
+        "hausdorff mm",
+        "closed",
+        "seam ms"
     );
     for r in rows {
         let hmax = r.hausdorff_mm.iter().copied().fold(0.0, f64::max);
         let hmean = r.hausdorff_mm.iter().sum::<f64>() / r.hausdorff_mm.len().max(1) as f64;
-        s += &format!(
+        s +=
+            &format!(
             "{:<22} {:>8} {:>8} {:>10.2} {:>12.2} {:>14.2} {:>7.2} / {:<5.2} {:>4}/{:<4} {:>9.0}\n",
             r.scene,
             r.attempts,

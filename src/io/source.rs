@@ -173,7 +173,8 @@ impl ReadAhead {
             };
             let stop = item.is_err();
             if latest {
-                if q.items.len() >= READ_AHEAD_FRAMES && q.items.front().is_some_and(|i| i.is_ok()) {
+                if q.items.len() >= READ_AHEAD_FRAMES && q.items.front().is_some_and(|i| i.is_ok())
+                {
                     q.items.pop_front();
                     if q.taken {
                         q.dropped += 1;
@@ -258,9 +259,9 @@ impl FrameSource for ReadAhead {
                 self.done = true;
                 return Ok(None);
             }
-            q = cv
-                .wait(q)
-                .map_err(|_| IoError::format(std::path::Path::new(&self.name), "the reader stopped"))?;
+            q = cv.wait(q).map_err(|_| {
+                IoError::format(std::path::Path::new(&self.name), "the reader stopped")
+            })?;
         }
     }
     fn arrived(&self) -> Option<std::time::Instant> {

@@ -51,7 +51,11 @@ impl Scene {
             .map(|i| {
                 let faces = crate::seam::edge_faces(mode, i);
                 let (s, e) = self.true_edge_between(&names[faces[0]], &names[faces[1]])?;
-                Some(crate::seam::SeamEdge { faces, start: s, end: e })
+                Some(crate::seam::SeamEdge {
+                    faces,
+                    start: s,
+                    end: e,
+                })
             })
             .collect::<Option<Vec<_>>>()?;
         crate::seam::build(mode, planes, edges)

@@ -10,7 +10,9 @@ use nalgebra::{Matrix3, Vector3};
 use serde::Serialize;
 
 /// Which faces each further edge lies between.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, serde::Deserialize, clap::ValueEnum)]
+#[derive(
+    Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, serde::Deserialize, clap::ValueEnum,
+)]
 #[serde(rename_all = "snake_case")]
 pub enum SeamMode {
     /// The new face and the face confirmed just before it (a bracket's edges in turn).
@@ -134,7 +136,10 @@ pub fn nearest_points(a: [[f64; 3]; 2], b: [[f64; 3]; 2]) -> [f64; 3] {
 fn bounded_nearest(e: &SeamEdge, f: &SeamEdge) -> [f64; 3] {
     let p = nearest_points([e.start, e.end], [f.start, f.end]);
     let near = |x: &SeamEdge| {
-        let gap = [x.start, x.end].into_iter().map(|q| dist(q, p)).fold(f64::INFINITY, f64::min);
+        let gap = [x.start, x.end]
+            .into_iter()
+            .map(|q| dist(q, p))
+            .fold(f64::INFINITY, f64::min);
         gap <= MAX_CORNER_SHIFT_M.max(0.5 * dist(x.start, x.end))
     };
     if near(e) && near(f) {
@@ -181,7 +186,11 @@ fn join(planes: &[Plane], e: &SeamEdge, f: &SeamEdge, warn: &mut Vec<String>) ->
             "edges {:?} and {:?} do not share a face: joined at their lines' nearest points",
             e.faces, f.faces
         ));
-        return Corner { p: fallback, kind: CornerKind::NearestPoints, det: None };
+        return Corner {
+            p: fallback,
+            kind: CornerKind::NearestPoints,
+            det: None,
+        };
     };
     let (p, det) = corner3(&planes[a], &planes[b], &planes[c]);
     // The lines' own meeting point (their ends may stop short of the corner).
@@ -199,14 +208,22 @@ fn join(planes: &[Plane], e: &SeamEdge, f: &SeamEdge, warn: &mut Vec<String>) ->
                 e.faces,
                 f.faces
             ));
-            Corner { p: fallback, kind: CornerKind::NearestPoints, det: Some(det) }
+            Corner {
+                p: fallback,
+                kind: CornerKind::NearestPoints,
+                det: Some(det),
+            }
         }
         None => {
             warn.push(format!(
                 "faces {a}, {b}, {c} are ill conditioned (normals' determinant {det:.3} < {MIN_CORNER_DET}): edges {:?} and {:?} are joined at their lines' nearest points",
                 e.faces, f.faces
             ));
-            Corner { p: fallback, kind: CornerKind::NearestPoints, det: Some(det) }
+            Corner {
+                p: fallback,
+                kind: CornerKind::NearestPoints,
+                det: Some(det),
+            }
         }
     }
 }
@@ -244,7 +261,9 @@ pub fn build(mode: SeamMode, planes: Vec<Plane>, edges: Vec<SeamEdge>) -> Option
                 // away from its interior corner (its measured free end may stop short of it on
                 // a face with dropouts), and not beyond the seam's own size.
                 let (c1, cn) = (interior[0].p, interior[interior.len() - 1].p);
-                let ahead = |from: [f64; 3], free: [f64; 3]| (v(p) - v(from)).dot(&(v(free) - v(from))) > 0.0;
+                let ahead = |from: [f64; 3], free: [f64; 3]| {
+                    (v(p) - v(from)).dot(&(v(free) - v(from))) > 0.0
+                };
                 let extent = interior
                     .iter()
                     .flat_map(|a| interior.iter().map(move |b| dist(a.p, b.p)))
@@ -252,7 +271,11 @@ pub fn build(mode: SeamMode, planes: Vec<Plane>, edges: Vec<SeamEdge>) -> Option
                 let within = dist(p, c1).max(dist(p, cn)) <= CLOSE_EXTENT * extent;
                 if ahead(c1, start) && ahead(cn, end) && within {
                     closed = true;
-                    let c = Corner { p, kind: CornerKind::ThreePlanes, det: Some(det) };
+                    let c = Corner {
+                        p,
+                        kind: CornerKind::ThreePlanes,
+                        det: Some(det),
+                    };
                     corners.push(c);
                     corners.extend(interior.iter().copied());
                     corners.push(c);
@@ -261,11 +284,26 @@ pub fn build(mode: SeamMode, planes: Vec<Plane>, edges: Vec<SeamEdge>) -> Option
         }
     }
     if !closed {
-        corners.push(Corner { p: start, kind: CornerKind::End, det: None });
+        corners.push(Corner {
+            p: start,
+            kind: CornerKind::End,
+            det: None,
+        });
         corners.extend(interior.iter().copied());
-        corners.push(Corner { p: end, kind: CornerKind::End, det: None });
+        corners.push(Corner {
+            p: end,
+            kind: CornerKind::End,
+            det: None,
+        });
     }
-    Some(Seam { mode, planes, edges, corners, closed, warnings })
+    Some(Seam {
+        mode,
+        planes,
+        edges,
+        corners,
+        closed,
+        warnings,
+    })
 }
 
 impl Seam {
@@ -368,7 +406,11 @@ mod tests {
             plane([1.0, 0.0, 0.0], 0.2),
         ];
         // Edges measured 3 mm short of each corner.
-        let e = |i: usize, a: [f64; 3], b: [f64; 3]| SeamEdge { faces: [0, i], start: a, end: b };
+        let e = |i: usize, a: [f64; 3], b: [f64; 3]| SeamEdge {
+            faces: [0, i],
+            start: a,
+            end: b,
+        };
         let edges = vec![
             e(1, [-0.197, 0.15, 0.0], [0.197, 0.15, 0.0]),
             e(2, [0.2, 0.147, 0.0], [0.2, -0.147, 0.0]),
@@ -394,7 +436,13 @@ mod tests {
         let s = build(SeamMode::Reference, planes, edges).unwrap();
         assert!(s.closed, "{:?}", s.warnings);
         assert!(s.warnings.is_empty());
-        let want = [[-0.2, 0.15], [0.2, 0.15], [0.2, -0.15], [-0.2, -0.15], [-0.2, 0.15]];
+        let want = [
+            [-0.2, 0.15],
+            [0.2, 0.15],
+            [0.2, -0.15],
+            [-0.2, -0.15],
+            [-0.2, 0.15],
+        ];
         assert_eq!(s.corners.len(), 5);
         for (c, w) in s.corners.iter().zip(want) {
             assert!(dist(c.p, [w[0], w[1], 0.0]) < 1e-12, "{:?} vs {w:?}", c.p);
@@ -440,14 +488,25 @@ mod tests {
         planes[2] = plane([-a.sin(), -a.cos(), 0.0], 0.15);
         let edges = vec![
             edges[0],
-            SeamEdge { faces: [0, 2], start: [0.25, 0.152, 0.0], end: [0.45, 0.159, 0.0] },
+            SeamEdge {
+                faces: [0, 2],
+                start: [0.25, 0.152, 0.0],
+                end: [0.45, 0.159, 0.0],
+            },
         ];
         let s = build(SeamMode::Reference, planes, edges).unwrap();
         assert_eq!(s.corners[1].kind, CornerKind::NearestPoints);
         assert_eq!(s.warnings.len(), 1, "{:?}", s.warnings);
-        assert!(s.warnings[0].contains("ill conditioned"), "{}", s.warnings[0]);
+        assert!(
+            s.warnings[0].contains("ill conditioned"),
+            "{}",
+            s.warnings[0]
+        );
         // Between the two measured edges, not metres off.
         let c = s.corners[1].p;
-        assert!(c[0] > 0.19 && c[0] < 0.26 && (c[1] - 0.15).abs() < 0.01, "{c:?}");
+        assert!(
+            c[0] > 0.19 && c[0] < 0.26 && (c[1] - 0.15).abs() < 0.01,
+            "{c:?}"
+        );
     }
 }

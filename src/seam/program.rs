@@ -57,7 +57,10 @@ pub fn seam_path(
     let mut rots = Vec::with_capacity(n);
     for i in 0..n {
         let [a, b] = seam.segment_faces(i);
-        let (na, nb) = (c.rotate(seam.planes[a].normal), c.rotate(seam.planes[b].normal));
+        let (na, nb) = (
+            c.rotate(seam.planes[a].normal),
+            c.rotate(seam.planes[b].normal),
+        );
         rots.push(fillet_rotation(na, nb, pts[i], pts[i + 1])?);
     }
     let len = |i: usize| {
@@ -67,28 +70,64 @@ pub fn seam_path(
     let at = |p: [f64; 3], d: [f64; 3], s: f64| [p[0] + s * d[0], p[1] + s * d[1], p[2] + s * d[2]];
     let dir = |i: usize| {
         let l = len(i).max(1e-12);
-        [(pts[i + 1][0] - pts[i][0]) / l, (pts[i + 1][1] - pts[i][1]) / l, (pts[i + 1][2] - pts[i][2]) / l]
+        [
+            (pts[i + 1][0] - pts[i][0]) / l,
+            (pts[i + 1][1] - pts[i][1]) / l,
+            (pts[i + 1][2] - pts[i][2]) / l,
+        ]
     };
     let start = Pose::from_matrix(pts[0], &rots[0]);
     let mut w = vec![
-        Waypoint { pose: start.along_tool_z(-offset), blend_m: 0.0, process: false },
-        Waypoint { pose: start, blend_m: 0.0, process: false },
+        Waypoint {
+            pose: start.along_tool_z(-offset),
+            blend_m: 0.0,
+            process: false,
+        },
+        Waypoint {
+            pose: start,
+            blend_m: 0.0,
+            process: false,
+        },
     ];
     for i in 1..n {
         let b = blend.min(0.4 * len(i - 1)).min(0.4 * len(i)).max(0.0);
         if b > 0.0 {
             let pin = Pose::from_matrix(at(pts[i], dir(i - 1), -b), &rots[i - 1]);
             let pout = Pose::from_matrix(at(pts[i], dir(i), b), &rots[i]);
-            w.push(Waypoint { pose: pin, blend_m: b / 2.0, process: true });
-            w.push(Waypoint { pose: pout, blend_m: b / 2.0, process: true });
+            w.push(Waypoint {
+                pose: pin,
+                blend_m: b / 2.0,
+                process: true,
+            });
+            w.push(Waypoint {
+                pose: pout,
+                blend_m: b / 2.0,
+                process: true,
+            });
         } else {
-            w.push(Waypoint { pose: Pose::from_matrix(pts[i], &rots[i - 1]), blend_m: 0.0, process: true });
-            w.push(Waypoint { pose: Pose::from_matrix(pts[i], &rots[i]), blend_m: 0.0, process: true });
+            w.push(Waypoint {
+                pose: Pose::from_matrix(pts[i], &rots[i - 1]),
+                blend_m: 0.0,
+                process: true,
+            });
+            w.push(Waypoint {
+                pose: Pose::from_matrix(pts[i], &rots[i]),
+                blend_m: 0.0,
+                process: true,
+            });
         }
     }
     let end = Pose::from_matrix(pts[n], &rots[n - 1]);
-    w.push(Waypoint { pose: end, blend_m: 0.0, process: true });
-    w.push(Waypoint { pose: end.along_tool_z(-offset), blend_m: 0.0, process: false });
+    w.push(Waypoint {
+        pose: end,
+        blend_m: 0.0,
+        process: true,
+    });
+    w.push(Waypoint {
+        pose: end.along_tool_z(-offset),
+        blend_m: 0.0,
+        process: false,
+    });
     Ok(SeamPath {
         frame,
         waypoints: w,
@@ -162,7 +201,11 @@ pub fn krl(p: &SeamPath) -> String {
         let [a, b, c] = w.pose.kuka_abc_deg();
         let f = format!("{{X {x:.2}, Y {y:.2}, Z {z:.2}, A {a:.3}, B {b:.3}, C {c:.3}}}");
         if w.blend_m > 0.0 {
-            s += &format!("  $APO.CDIS = {:.2}\n  LIN {f} C_DIS ; {}\n", w.blend_m * 1000.0, label(i, n));
+            s += &format!(
+                "  $APO.CDIS = {:.2}\n  LIN {f} C_DIS ; {}\n",
+                w.blend_m * 1000.0,
+                label(i, n)
+            );
         } else {
             s += &format!("  LIN {f} ; {}\n", label(i, n));
         }

@@ -97,7 +97,10 @@ pub fn write(
         if let (Some(nf), [a, b, ..]) = (&r.normal_frame, r.planes.as_slice()) {
             let mut c = crate::viz::overlay::edge_overlay(
                 nf,
-                &r.planes.iter().map(|p| p.region.clone()).collect::<Vec<_>>(),
+                &r.planes
+                    .iter()
+                    .map(|p| p.region.clone())
+                    .collect::<Vec<_>>(),
                 Some(e),
                 Method::Accurate,
                 [(a.seed[0], a.seed[1]), (b.seed[0], b.seed[1])],

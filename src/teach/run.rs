@@ -263,10 +263,12 @@ impl Teacher {
             hand: self.shown_hand.clone(),
             gesture: self.sm.gesture().map(|g| g.name()),
             mode: self.sm.mode,
-            paused: self
-                .sm
-                .paused
-                .then(|| self.sm.pause_reason.clone().unwrap_or_else(|| "paused".into())),
+            paused: self.sm.paused.then(|| {
+                self.sm
+                    .pause_reason
+                    .clone()
+                    .unwrap_or_else(|| "paused".into())
+            }),
             menu_tile: self.sm.menu_tile(),
             confirm: self.sm.confirm_progress(),
             planes: self.shown_planes.clone(),
@@ -297,15 +299,25 @@ impl Teacher {
             match c {
                 Command::TogglePause => {
                     self.sm.operator_pause = !self.sm.operator_pause;
-                    let what = if self.sm.operator_pause { "pause" } else { "resume" };
-                    self.sm.event(t, "key", serde_json::json!({"key": "space", "action": what}));
+                    let what = if self.sm.operator_pause {
+                        "pause"
+                    } else {
+                        "resume"
+                    };
+                    self.sm.event(
+                        t,
+                        "key",
+                        serde_json::json!({"key": "space", "action": what}),
+                    );
                 }
                 Command::Undo => {
-                    self.sm.event(t, "key", serde_json::json!({"key": "u", "action": "undo"}));
+                    self.sm
+                        .event(t, "key", serde_json::json!({"key": "u", "action": "undo"}));
                     self.act(t, super::Action::UndoPlane)?;
                 }
                 Command::Quit => {
-                    self.sm.event(t, "key", serde_json::json!({"key": "q", "action": "quit"}));
+                    self.sm
+                        .event(t, "key", serde_json::json!({"key": "q", "action": "quit"}));
                     self.quit = true;
                 }
             }
@@ -463,13 +475,20 @@ impl Teacher {
                 if self.edge.is_some() && !self.seam_done {
                     self.seam_done = true;
                     let corners = self.seam.as_ref().map(|s| s.points()).unwrap_or_else(|| {
-                        self.edge.as_ref().map(|e| {
-                            let s = e.segment(Method::Accurate);
-                            vec![s.start, s.end]
-                        }).unwrap_or_default()
+                        self.edge
+                            .as_ref()
+                            .map(|e| {
+                                let s = e.segment(Method::Accurate);
+                                vec![s.start, s.end]
+                            })
+                            .unwrap_or_default()
                     });
                     let closed = self.seam.as_ref().is_some_and(|s| s.closed);
-                    self.sm.event(t, "seam_end", serde_json::json!({"corners": corners, "closed": closed}));
+                    self.sm.event(
+                        t,
+                        "seam_end",
+                        serde_json::json!({"corners": corners, "closed": closed}),
+                    );
                 }
             }
             Action::UndoPlane => {
@@ -572,7 +591,12 @@ impl Teacher {
         let k = self.planes.len() - 1;
         let [a, b] = crate::seam::edge_faces(self.o.seam_mode, k - 1);
         let Some(nf) = self.nf.as_ref() else { return };
-        match find_edge(nf, &self.planes[a].region, &self.planes[b].region, &self.o.edge) {
+        match find_edge(
+            nf,
+            &self.planes[a].region,
+            &self.planes[b].region,
+            &self.o.edge,
+        ) {
             Ok(e) => {
                 let s = *e.segment(Method::Accurate);
                 self.sm.event(t, "edge", serde_json::json!({"index": k, "faces": [a, b], "start": s.start, "end": s.end, "angle_deg": e.angle_deg, "edge_points": e.edge_points.len()}));
@@ -591,7 +615,9 @@ impl Teacher {
     fn rebuild_seam(&mut self, t: f64) {
         self.seam = None;
         self.seam_path = None;
-        let Some(first) = self.edge.as_ref() else { return };
+        let Some(first) = self.edge.as_ref() else {
+            return;
+        };
         if self.more_edges.is_empty() {
             return;
         }
@@ -605,24 +631,50 @@ impl Teacher {
                 planes[*f].get_or_insert(e.planes[j].plane);
             }
             let s = e.segment(Method::Accurate);
-            edges.push(crate::seam::SeamEdge { faces, start: s.start, end: s.end });
+            edges.push(crate::seam::SeamEdge {
+                faces,
+                start: s.start,
+                end: s.end,
+            });
         }
         let planes: Vec<crate::plane::Plane> = planes
             .into_iter()
             .zip(&self.planes)
-            .map(|(p, saved)| p.unwrap_or(crate::plane::Plane { normal: saved.normal, d: saved.d }))
+            .map(|(p, saved)| {
+                p.unwrap_or(crate::plane::Plane {
+                    normal: saved.normal,
+                    d: saved.d,
+                })
+            })
             .collect();
-        let Some(seam) = crate::seam::build(self.o.seam_mode, planes, edges) else { return };
+        let Some(seam) = crate::seam::build(self.o.seam_mode, planes, edges) else {
+            return;
+        };
         for w in &seam.warnings {
-            self.sm.event(t, "warning", serde_json::json!({"message": w}));
+            self.sm
+                .event(t, "warning", serde_json::json!({"message": w}));
         }
-        match crate::seam::program::seam_path(&seam, self.o.calib.as_ref(), self.o.offset, self.o.speed, self.o.blend_m) {
+        match crate::seam::program::seam_path(
+            &seam,
+            self.o.calib.as_ref(),
+            self.o.offset,
+            self.o.speed,
+            self.o.blend_m,
+        ) {
             Ok(p) => self.seam_path = Some(p),
-            Err(err) => self.sm.event(t, "error", serde_json::json!({"message": format!("seam path: {err}")})),
+            Err(err) => self.sm.event(
+                t,
+                "error",
+                serde_json::json!({"message": format!("seam path: {err}")}),
+            ),
         }
         if seam.closed && !self.seam_done {
             self.seam_done = true;
-            self.sm.event(t, "seam_closed", serde_json::json!({"corners": seam.points()}));
+            self.sm.event(
+                t,
+                "seam_closed",
+                serde_json::json!({"corners": seam.points()}),
+            );
         }
         self.seam = Some(seam);
     }
@@ -659,8 +711,19 @@ impl Teacher {
     pub fn confirm_at(&mut self, t: f64, px: [f64; 2]) -> Result<(), TeachError> {
         let nf = self.normal_frame()?;
         let i = (px[1].round() as usize) * nf.k.width as usize + px[0].round() as usize;
-        let tip_p = nf.vertices.get(i).map(|v| [v[0] as f64, v[1] as f64, v[2] as f64]).unwrap_or([0.0; 3]);
-        self.act(t, super::Action::SavePlane { tip_px: px, tip_p, ray_from: [0.0; 3] })
+        let tip_p = nf
+            .vertices
+            .get(i)
+            .map(|v| [v[0] as f64, v[1] as f64, v[2] as f64])
+            .unwrap_or([0.0; 3]);
+        self.act(
+            t,
+            super::Action::SavePlane {
+                tip_px: px,
+                tip_p,
+                ray_from: [0.0; 3],
+            },
+        )
     }
 
     /// Undoes the last face, as `rock` does.
@@ -685,7 +748,9 @@ impl Teacher {
 
     /// Why the engine is paused, while it is.
     pub fn pause_reason(&self) -> Option<&str> {
-        self.sm.paused.then_some(self.sm.pause_reason.as_deref().unwrap_or("paused"))
+        self.sm
+            .paused
+            .then_some(self.sm.pause_reason.as_deref().unwrap_or("paused"))
     }
 
     /// True while no robot command may leave the engine.

@@ -71,7 +71,11 @@ pub fn draw(f: &Frame, k: &Intrinsics, s: &DisplayState) -> Result<Canvas, Strin
         c.dot([seed[0] as f64, seed[1] as f64], 3, [255, 0, 255]);
     }
     if let Some((at, dir, _)) = s.jog {
-        let to = [at[0] + 0.2 * dir[0], at[1] + 0.2 * dir[1], at[2] + 0.2 * dir[2]];
+        let to = [
+            at[0] + 0.2 * dir[0],
+            at[1] + 0.2 * dir[1],
+            at[2] + 0.2 * dir[2],
+        ];
         if let (Some(a), Some(b)) = (k.project(at), k.project(to)) {
             arrow(&mut c, a, b, JOG_RGB);
         }
@@ -131,7 +135,10 @@ fn arrow(c: &mut Canvas, a: [f64; 2], b: [f64; 2], rgb: [u8; 3]) {
     let n = (dx * dx + dy * dy).sqrt().max(1e-9);
     let (ux, uy) = (dx / n, dy / n);
     for side in [-1.0, 1.0] {
-        let h = [b[0] - 10.0 * ux - 6.0 * side * uy, b[1] - 10.0 * uy + 6.0 * side * ux];
+        let h = [
+            b[0] - 10.0 * ux - 6.0 * side * uy,
+            b[1] - 10.0 * uy + 6.0 * side * ux,
+        ];
         c.line(b, h, rgb);
     }
 }

@@ -111,9 +111,7 @@ impl DisplayLink {
 /// A display on a thread of its own that takes `per_frame` for every snapshot it shows (for
 /// tests: a deliberately slow display). Returns the link and the thread, which ends when the
 /// link is dropped and reports how many snapshots it showed.
-pub fn spawn_sink(
-    per_frame: std::time::Duration,
-) -> (DisplayLink, std::thread::JoinHandle<usize>) {
+pub fn spawn_sink(per_frame: std::time::Duration) -> (DisplayLink, std::thread::JoinHandle<usize>) {
     let (link, end) = channel();
     let h = std::thread::spawn(move || {
         let mut shown = 0;

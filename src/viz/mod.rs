@@ -51,7 +51,9 @@ impl Canvas {
             if d == 0 {
                 rgb.extend_from_slice(&[0, 0, 0]);
             } else {
-                let i = ((hi - d as f64) * scale).round().clamp(0.0, (STEPS - 1) as f64);
+                let i = ((hi - d as f64) * scale)
+                    .round()
+                    .clamp(0.0, (STEPS - 1) as f64);
                 rgb.extend_from_slice(&lut[i as usize]);
             }
         }

@@ -40,7 +40,13 @@ pub fn edge_overlay(
         let px = &mut c.rgb[i * 3..i * 3 + 3];
         let g = ((px[0] as u32 + px[1] as u32 + px[2] as u32) / 6) as u8;
         // Blue, green, then orange, violet, cyan for the further faces of a seam.
-        const TINTS: [[u8; 3]; 5] = [[0, 0, 200], [0, 190, 0], [230, 140, 0], [170, 60, 220], [0, 190, 190]];
+        const TINTS: [[u8; 3]; 5] = [
+            [0, 0, 200],
+            [0, 190, 0],
+            [230, 140, 0],
+            [170, 60, 220],
+            [0, 190, 190],
+        ];
         let tint = match regions.iter().position(|r| r.mask[i]) {
             Some(n) => {
                 let t = TINTS[n % TINTS.len()];

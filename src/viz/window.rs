@@ -3,8 +3,8 @@
 //! window's own frame rate in the status line. Keys: space pauses, `u` undoes, `q` quits.
 
 use super::display::draw;
-use eframe::egui;
 use super::live::{Command, DisplayEnd, Snapshot};
+use eframe::egui;
 use std::sync::mpsc::TryRecvError;
 use std::time::{Duration, Instant};
 
@@ -79,8 +79,11 @@ impl App {
                 match self.tex.as_mut() {
                     Some(t) => t.set(img, egui::TextureOptions::LINEAR),
                     None => {
-                        self.tex =
-                            Some(ctx.load_texture("pointpath-view", img, egui::TextureOptions::LINEAR))
+                        self.tex = Some(ctx.load_texture(
+                            "pointpath-view",
+                            img,
+                            egui::TextureOptions::LINEAR,
+                        ))
                     }
                 }
                 if !self.sized {
@@ -146,9 +149,7 @@ impl eframe::App for App {
             );
         }
         match self.ended {
-            Some(t) if t.elapsed() >= LINGER => {
-                ctx.send_viewport_cmd(egui::ViewportCommand::Close)
-            }
+            Some(t) if t.elapsed() >= LINGER => ctx.send_viewport_cmd(egui::ViewportCommand::Close),
             Some(_) => ctx.request_repaint_after(Duration::from_millis(50)),
             // The loop wakes the window for every snapshot; this only notices its end.
             None => ctx.request_repaint_after(Duration::from_millis(200)),
