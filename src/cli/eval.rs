@@ -11,7 +11,7 @@ use std::path::Path;
 
 /// Writes an evaluation's JSON document and plot, both or neither (staged, so a failure leaves
 /// no half of them), and notes the plot in `out`.
-fn write_outputs(
+pub(super) fn write_outputs(
     out: &mut String,
     json: Option<(&Path, serde_json::Result<String>)>,
     plot: Option<(&Path, &dyn Fn() -> Result<Vec<u8>, String>)>,

@@ -62,17 +62,13 @@ fn load(
     spec: &str,
     show: bool,
 ) -> Result<(crate::frame::Intrinsics, Vec<Frame>, String), CliError> {
-    let mut frames = Vec::new();
-    let mut read = |src: &mut dyn FrameSource| -> Result<_, CliError> {
+    let read = |src: &mut dyn FrameSource| -> Result<_, CliError> {
         let bar = progress(src.len_hint().unwrap_or(0) as u64, show, "loading");
-        while let Some(f) = src.next_frame()? {
-            frames.push(f);
-            bar.inc(1);
-        }
+        let b = crate::io::Buffered::read_all(src, &bar)?;
         bar.finish_and_clear();
-        Ok((src.intrinsics(), src.name()))
+        Ok((src.intrinsics(), b.into_frames(), src.name()))
     };
-    let (k, name) = if is_recording(spec) {
+    let (k, frames, name) = if is_recording(spec) {
         let input = crate::io::Input::open(Path::new(spec), InputOptions::default())?;
         read(&mut crate::io::InputSource::new(input)?)?
     } else {
@@ -218,11 +214,10 @@ pub fn eval_live(o: &LiveCli) -> Result<String, CliError> {
             "  display: {f:.1} pictures/s (target ≥ 25); {d} snapshots dropped while it was busy"
         );
     }
-    if let Some(j) = &o.json {
-        let text = serde_json::to_string_pretty(&rep).map_err(|e| super::in_file(j, e))?;
-        let mut out = crate::io::Outputs::new();
-        out.file(j, text.as_bytes())?;
-        out.commit()?;
-    }
+    let doc = o
+        .json
+        .as_deref()
+        .map(|p| (p, serde_json::to_string_pretty(&rep)));
+    super::eval::write_outputs(&mut s, doc, None)?;
     Ok(s)
 }

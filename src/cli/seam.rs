@@ -30,11 +30,7 @@ pub fn eval_seams(
         t0.elapsed().as_secs_f64()
     );
     out += &seams::table(&rows);
-    if let Some(j) = json {
-        let text = serde_json::to_string_pretty(&rows).map_err(|e| super::in_file(j, e))?;
-        let mut o = crate::io::Outputs::new();
-        o.file(j, text.as_bytes())?;
-        o.commit()?;
-    }
+    let doc = json.map(|p| (p, serde_json::to_string_pretty(&rows)));
+    super::eval::write_outputs(&mut out, doc, None)?;
     Ok(out)
 }

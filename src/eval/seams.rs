@@ -4,11 +4,11 @@
 //! each true face (as a clean render shows it), so this measures planes, edges and corners, not
 //! the pointing (`eval hand` and `eval teach` measure that).
 
-use crate::edge::{find_edge, EdgeParams, Method};
+use crate::edge::{find_edge, EdgeParams};
 use crate::params::PreprocessConfig;
 use crate::plane::{grow_with_retry, GrowParams, Grower};
 use crate::scene::Scene;
-use crate::seam::{build, edge_faces, Seam, SeamEdge};
+use crate::seam::{edge_faces, from_edge_results, Seam};
 use serde::Serialize;
 use std::sync::Arc;
 
@@ -78,27 +78,15 @@ pub fn teach(
         })
         .collect::<Result<Vec<_>, _>>()
         .map_err(|e| e.to_string())?;
-    let mut planes = vec![None; seeds.len()];
-    let mut edges = Vec::new();
-    for i in 0..seeds.len() - 1 {
-        let faces = edge_faces(mode, i);
-        let e = find_edge(nf, &regions[faces[0]], &regions[faces[1]], &ep)
-            .map_err(|e| format!("edge {i} (faces {faces:?}): {e}"))?;
-        for (j, f) in faces.iter().enumerate() {
-            planes[*f].get_or_insert(e.planes[j].plane);
-        }
-        let s = e.segment(Method::Accurate);
-        edges.push(SeamEdge {
-            faces,
-            start: s.start,
-            end: s.end,
-        });
-    }
-    let planes = planes
-        .into_iter()
-        .map(|p| p.ok_or("a face in no edge"))
+    let found = (0..seeds.len() - 1)
+        .map(|i| {
+            let faces = edge_faces(mode, i);
+            find_edge(nf, &regions[faces[0]], &regions[faces[1]], &ep)
+                .map_err(|e| format!("edge {i} (faces {faces:?}): {e}"))
+        })
         .collect::<Result<Vec<_>, _>>()?;
-    build(mode, planes, edges).ok_or_else(|| "no edges".into())
+    let refs: Vec<&crate::edge::EdgeResult> = found.iter().collect();
+    from_edge_results(mode, &refs).ok_or_else(|| "no edges".into())
 }
 
 /// Runs `attempts` renders (noise seed 1000 + attempt) of each scene.

@@ -101,6 +101,13 @@ impl Buffered {
     }
 }
 
+impl Buffered {
+    /// The frames, in order.
+    pub fn into_frames(self) -> Vec<Frame> {
+        self.frames.into()
+    }
+}
+
 impl FrameSource for Buffered {
     fn intrinsics(&self) -> Intrinsics {
         self.k

@@ -306,6 +306,29 @@ pub fn build(mode: SeamMode, planes: Vec<Plane>, edges: Vec<SeamEdge>) -> Option
     })
 }
 
+/// The seam through edges found by [`crate::edge::find_edge`], in teaching order (edge i
+/// between the faces [`edge_faces`] gives): each face's plane as fitted for the first edge it
+/// is in, each edge's ends from its accurate segment.
+pub fn from_edge_results(mode: SeamMode, results: &[&crate::edge::EdgeResult]) -> Option<Seam> {
+    let mut planes: Vec<Option<Plane>> = vec![None; results.len() + 1];
+    let mut edges = Vec::with_capacity(results.len());
+    for (i, e) in results.iter().enumerate() {
+        let faces = edge_faces(mode, i);
+        for (j, f) in faces.iter().enumerate() {
+            planes[*f].get_or_insert(e.planes[j].plane);
+        }
+        let s = e.segment(crate::edge::Method::Accurate);
+        edges.push(SeamEdge {
+            faces,
+            start: s.start,
+            end: s.end,
+        });
+    }
+    // Every face is in some edge: reference mode's faces 1.. each in one, face 0 in all.
+    let planes = planes.into_iter().collect::<Option<Vec<_>>>()?;
+    build(mode, planes, edges)
+}
+
 impl Seam {
     /// The polyline's corner positions in order.
     pub fn points(&self) -> Vec<[f64; 3]> {

@@ -142,7 +142,6 @@ pub struct TeachResult {
 /// How long one frame took from its arrival to the end of its processing.
 #[derive(Clone, Copy, Debug)]
 pub struct FrameTiming {
-    pub index: u32,
     pub ms: f64,
     /// The frame raised an event.
     pub event: bool,
@@ -362,20 +361,13 @@ impl Teacher {
         self.loop_s += t0.elapsed().as_secs_f64();
         let event = self.sm.events.len() > events_before;
         self.timings.push(FrameTiming {
-            index: f.index,
             ms: arrived.elapsed().as_secs_f64() * 1000.0,
             event,
         });
         if self.display.is_some() {
             let state = self.display_state();
-            let mut frame = f.clone();
-            frame.bodies.clear();
             if let Some(l) = self.display.as_mut() {
-                l.offer(crate::viz::live::Snapshot {
-                    k: self.k,
-                    frame,
-                    state,
-                });
+                l.offer(self.k, f, state);
             }
         }
         if let Some((dir, every)) = self.o.view_png.clone() {
@@ -622,32 +614,7 @@ impl Teacher {
             return;
         }
         let all: Vec<&EdgeResult> = std::iter::once(first).chain(&self.more_edges).collect();
-        // Each face's plane as fitted for the first edge it is in.
-        let mut planes: Vec<Option<crate::plane::Plane>> = vec![None; self.planes.len()];
-        let mut edges = Vec::new();
-        for (i, e) in all.iter().enumerate() {
-            let faces = crate::seam::edge_faces(self.o.seam_mode, i);
-            for (j, f) in faces.iter().enumerate() {
-                planes[*f].get_or_insert(e.planes[j].plane);
-            }
-            let s = e.segment(Method::Accurate);
-            edges.push(crate::seam::SeamEdge {
-                faces,
-                start: s.start,
-                end: s.end,
-            });
-        }
-        let planes: Vec<crate::plane::Plane> = planes
-            .into_iter()
-            .zip(&self.planes)
-            .map(|(p, saved)| {
-                p.unwrap_or(crate::plane::Plane {
-                    normal: saved.normal,
-                    d: saved.d,
-                })
-            })
-            .collect();
-        let Some(seam) = crate::seam::build(self.o.seam_mode, planes, edges) else {
+        let Some(seam) = crate::seam::from_edge_results(self.o.seam_mode, &all) else {
             return;
         };
         for w in &seam.warnings {

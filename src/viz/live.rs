@@ -1,10 +1,10 @@
 //! The link between the teach loop and a live display on its own thread: snapshots go one way
-//! through a one-slot channel that the loop never waits on (a full slot drops the frame), the
-//! operator's keys come back the other way.
+//! through a one-snapshot mailbox that the loop never waits on (a newer frame replaces one the
+//! display has not taken, reusing its buffer), the operator's keys come back the other way.
 
 use super::display::DisplayState;
 use crate::frame::Frame;
-use std::sync::mpsc::{Receiver, SyncSender, TryRecvError, TrySendError};
+use std::sync::mpsc::{Receiver, TryRecvError};
 use std::sync::{Arc, Mutex};
 
 /// One frame for the display: the frame itself and what to show over it.
@@ -29,14 +29,23 @@ pub enum Command {
 /// A function the loop calls after handing over a snapshot (wakes the window up).
 pub type Waker = Arc<Mutex<Option<Box<dyn Fn() + Send>>>>;
 
+/// What both ends share: the one-snapshot mailbox and whether the loop has gone.
+#[derive(Default)]
+struct Mailbox {
+    pending: Option<Snapshot>,
+    loop_gone: bool,
+}
+
 /// The loop's end.
 pub struct DisplayLink {
-    tx: SyncSender<Snapshot>,
+    mailbox: Arc<Mutex<Mailbox>>,
+    /// Depth buffers the display is done with, reused so that the loop allocates none.
+    spare: Receiver<Vec<u16>>,
     cmd: Receiver<Command>,
     waker: Waker,
-    /// Snapshots dropped because the display was still busy with the one before.
+    /// Snapshots replaced by a newer one before the display took them.
     pub dropped: usize,
-    /// Snapshots handed over.
+    /// Snapshots the display took (or will take: the one waiting).
     pub sent: usize,
     /// The display went away (window closed): the loop treats it as [`Command::Quit`].
     pub gone: bool,
@@ -44,19 +53,22 @@ pub struct DisplayLink {
 
 /// The display's end.
 pub struct DisplayEnd {
-    pub rx: Receiver<Snapshot>,
+    mailbox: Arc<Mutex<Mailbox>>,
+    spare: std::sync::mpsc::Sender<Vec<u16>>,
     pub cmd: std::sync::mpsc::Sender<Command>,
     pub waker: Waker,
 }
 
 /// A connected pair.
 pub fn channel() -> (DisplayLink, DisplayEnd) {
-    let (tx, rx) = std::sync::mpsc::sync_channel(1);
+    let mailbox = Arc::new(Mutex::new(Mailbox::default()));
+    let (stx, srx) = std::sync::mpsc::channel();
     let (ctx, crx) = std::sync::mpsc::channel();
     let waker: Waker = Arc::new(Mutex::new(None));
     (
         DisplayLink {
-            tx,
+            mailbox: mailbox.clone(),
+            spare: srx,
             cmd: crx,
             waker: waker.clone(),
             dropped: 0,
@@ -64,7 +76,8 @@ pub fn channel() -> (DisplayLink, DisplayEnd) {
             gone: false,
         },
         DisplayEnd {
-            rx,
+            mailbox,
+            spare: stx,
             cmd: ctx,
             waker,
         },
@@ -72,19 +85,42 @@ pub fn channel() -> (DisplayLink, DisplayEnd) {
 }
 
 impl DisplayLink {
-    /// Hands `s` over if the display has taken the last one; drops it otherwise. Never waits.
-    pub fn offer(&mut self, s: Snapshot) {
-        match self.tx.try_send(s) {
-            Ok(()) => {
-                self.sent += 1;
-                if let Ok(w) = self.waker.lock() {
-                    if let Some(w) = w.as_ref() {
-                        w();
-                    }
-                }
+    /// Puts frame `f` (camera `k`) and `state` in the mailbox, replacing (and counting as
+    /// dropped) a snapshot the display has not taken yet, whose depth buffer is reused. Never
+    /// waits on the display.
+    pub fn offer(&mut self, k: crate::frame::Intrinsics, f: &Frame, state: DisplayState) {
+        let Ok(mut m) = self.mailbox.lock() else {
+            self.gone = true;
+            return;
+        };
+        let mut depth = match m.pending.take() {
+            Some(old) => {
+                self.dropped += 1;
+                self.sent -= 1;
+                old.frame.depth
             }
-            Err(TrySendError::Full(_)) => self.dropped += 1,
-            Err(TrySendError::Disconnected(_)) => self.gone = true,
+            None => self.spare.try_recv().unwrap_or_default(),
+        };
+        depth.clear();
+        depth.extend_from_slice(&f.depth);
+        m.pending = Some(Snapshot {
+            k,
+            frame: Frame {
+                index: f.index,
+                t_ms: f.t_ms,
+                width: f.width,
+                height: f.height,
+                depth,
+                bodies: Vec::new(),
+            },
+            state,
+        });
+        self.sent += 1;
+        drop(m);
+        if let Ok(w) = self.waker.lock() {
+            if let Some(w) = w.as_ref() {
+                w();
+            }
         }
     }
 
@@ -108,6 +144,39 @@ impl DisplayLink {
     }
 }
 
+impl Drop for DisplayLink {
+    fn drop(&mut self) {
+        if let Ok(mut m) = self.mailbox.lock() {
+            m.loop_gone = true;
+        }
+        if let Ok(w) = self.waker.lock() {
+            if let Some(w) = w.as_ref() {
+                w();
+            }
+        }
+    }
+}
+
+impl DisplayEnd {
+    /// The newest snapshot, if one is waiting.
+    pub fn take(&self) -> Option<Snapshot> {
+        self.mailbox.lock().ok()?.pending.take()
+    }
+
+    /// Returns a shown snapshot's depth buffer for the loop to reuse.
+    pub fn give_back(&self, s: Snapshot) {
+        let _ = self.spare.send(s.frame.depth);
+    }
+
+    /// True once the loop has gone and nothing is left to show.
+    pub fn ended(&self) -> bool {
+        self.mailbox
+            .lock()
+            .map(|m| m.loop_gone && m.pending.is_none())
+            .unwrap_or(true)
+    }
+}
+
 /// A display on a thread of its own that takes `per_frame` for every snapshot it shows (for
 /// tests: a deliberately slow display). Returns the link and the thread, which ends when the
 /// link is dropped and reports how many snapshots it showed.
@@ -115,11 +184,16 @@ pub fn spawn_sink(per_frame: std::time::Duration) -> (DisplayLink, std::thread::
     let (link, end) = channel();
     let h = std::thread::spawn(move || {
         let mut shown = 0;
-        let _keys = end.cmd;
-        while let Ok(s) = end.rx.recv() {
-            std::thread::sleep(per_frame);
-            std::hint::black_box(&s);
-            shown += 1;
+        // `end` (its key sender included) lives as long as the sink: no keys, no quit.
+        while !end.ended() {
+            match end.take() {
+                Some(s) => {
+                    std::thread::sleep(per_frame);
+                    shown += 1;
+                    end.give_back(s);
+                }
+                None => std::thread::sleep(std::time::Duration::from_millis(1)),
+            }
         }
         shown
     });

@@ -5,7 +5,6 @@
 use super::display::draw;
 use super::live::{Command, DisplayEnd, Snapshot};
 use eframe::egui;
-use std::sync::mpsc::TryRecvError;
 use std::time::{Duration, Instant};
 
 /// The window's size relative to the camera image.
@@ -97,6 +96,7 @@ impl App {
         self.first.get_or_insert(now);
         self.last = Some(now);
         self.shown += 1;
+        self.end.give_back(s);
     }
 }
 
@@ -104,18 +104,10 @@ impl eframe::App for App {
     fn ui(&mut self, ui: &mut egui::Ui, _frame: &mut eframe::Frame) {
         let ctx = ui.ctx().clone();
         // The newest snapshot only; older ones were already dropped by the loop.
-        let mut newest = None;
-        loop {
-            match self.end.rx.try_recv() {
-                Ok(s) => newest = Some(s),
-                Err(TryRecvError::Empty) => break,
-                Err(TryRecvError::Disconnected) => {
-                    self.ended.get_or_insert_with(Instant::now);
-                    break;
-                }
-            }
+        if self.end.ended() {
+            self.ended.get_or_insert_with(Instant::now);
         }
-        if let Some(s) = newest {
+        if let Some(s) = self.end.take() {
             self.show(&ctx, s);
         }
         let keys = ctx.input(|i| {
@@ -151,7 +143,7 @@ impl eframe::App for App {
         match self.ended {
             Some(t) if t.elapsed() >= LINGER => ctx.send_viewport_cmd(egui::ViewportCommand::Close),
             Some(_) => ctx.request_repaint_after(Duration::from_millis(50)),
-            // The loop wakes the window for every snapshot; this only notices its end.
+            // The loop wakes the window for every snapshot and when it ends; this is a backstop.
             None => ctx.request_repaint_after(Duration::from_millis(200)),
         }
     }
