@@ -310,6 +310,17 @@ enum EvalCmd {
     Seams {
         #[arg(long, default_value_t = 20)]
         attempts: usize,
+        /// The scenes (comma-separated; default: every seam scene).
+        #[arg(long, value_delimiter = ',')]
+        scenes: Vec<String>,
+        /// Also run each scene with its workpiece in these material presets (comma-separated,
+        /// or `all`: cardboard, aluminium_treated, aluminium_raw, painted).
+        #[arg(long, value_delimiter = ',')]
+        materials: Vec<String>,
+        /// Also run each scene (and material) under these sensor models (comma-separated, or
+        /// `all`: footprint, random_flying, flying_removed, contact_holes, structured_light).
+        #[arg(long, value_delimiter = ',')]
+        sensors: Vec<String>,
         #[arg(long, value_enum, default_value = "auto")]
         backend: Backend,
         #[arg(long)]
@@ -648,12 +659,21 @@ fn run() -> Result<Option<CliError>, CliError> {
             what:
                 EvalCmd::Seams {
                     attempts,
+                    scenes,
+                    materials,
+                    sensors,
                     backend,
                     json,
                 },
         } => print!(
             "{}",
-            cli::eval_seams(attempts, backend, json.as_deref(), tty)?
+            cli::eval_seams(
+                attempts,
+                &cli::seam_variants(&scenes, &materials, &sensors),
+                backend,
+                json.as_deref(),
+                tty
+            )?
         ),
         Cmd::Info { input, args } => print!("{}", cli::info(&input, args.options())?),
     }

@@ -8,7 +8,7 @@ use common::golden;
 use pointpath::io::FrameSource;
 use pointpath::scene::record::SceneSource;
 use pointpath::seam::program::{seam_path, write};
-use pointpath::seam::{build, SeamEdge, SeamMode};
+use pointpath::seam::{build, EdgeKind, SeamEdge, SeamMode};
 use pointpath::teach::run::{TeachOptions, Teacher};
 
 #[test]
@@ -48,6 +48,179 @@ fn a_mixed_concave_and_convex_chain_stays_open_with_exact_interior_corners() {
     }
 }
 
+#[test]
+fn the_box_lid_closes_through_two_outline_edges_within_bounds() {
+    // Bounds: the box-lid targets (intersection corners as for the tray: mean 2 mm,
+    // mean + 3σ 5 mm; outline edges within 4 mm Hausdorff), closed. `eval seams --attempts 20
+    // --scenes box_lid` measures 0.6 / 2.0 mm and outlines 1.2 / 1.8 mm (mean / max).
+    let rows = pointpath::eval::seams::run(
+        &["box_lid", "box_lid/aluminium_raw"],
+        5,
+        None,
+        &indicatif::ProgressBar::hidden(),
+    )
+    .unwrap();
+    for r in &rows {
+        assert_eq!(r.failures, 0, "{}", r.scene);
+        assert!(
+            r.should_close && r.closed == 5,
+            "{}: {} of 5 closed",
+            r.scene,
+            r.closed
+        );
+        assert_eq!(r.corner_errors_mm.len(), 4, "four corners");
+        assert_eq!(
+            r.outline_hausdorff_mm.len(),
+            5,
+            "two outline edges per attempt"
+        );
+        let o = r.outline_hausdorff_mm.iter().copied().fold(0.0, f64::max);
+        assert!(o <= 4.0, "{}: outline Hausdorff {o:.2} mm", r.scene);
+    }
+    // Cardboard to the tray's bounds; raw aluminium to the aluminium bounds (3 / 8 mm).
+    let (c, a) = (&rows[0], &rows[1]);
+    assert!(
+        c.mean_mm <= 2.0 && c.mean3s_mm <= 5.0,
+        "{:.2} / {:.2}",
+        c.mean_mm,
+        c.mean3s_mm
+    );
+    assert!(
+        a.mean_mm <= 3.0 && a.mean3s_mm <= 8.0,
+        "{:.2} / {:.2}",
+        a.mean_mm,
+        a.mean3s_mm
+    );
+}
+
+#[test]
+fn the_l_bracket_seam_mixes_convex_and_concave_edges_within_the_aluminium_bounds() {
+    // Raw aluminium (the scene's material): corner mean 3 mm and mean + 3σ 8 mm, the issue's
+    // L-bracket targets, over every corner including the two free ends. `eval seams
+    // --attempts 20 --scenes l_bracket` measures about 2.1 / 5.9 mm.
+    let rows =
+        pointpath::eval::seams::run(&["l_bracket"], 6, None, &indicatif::ProgressBar::hidden())
+            .unwrap();
+    let r = &rows[0];
+    assert_eq!(r.failures, 0);
+    assert!(
+        !r.should_close && r.closed == 0,
+        "an open seam of three edges"
+    );
+    assert_eq!(r.corner_errors_mm.len(), 4);
+    assert!(
+        r.mean_mm <= 3.0 && r.mean3s_mm <= 8.0,
+        "{:.2} / {:.2}",
+        r.mean_mm,
+        r.mean3s_mm
+    );
+}
+
+#[test]
+fn confirming_the_lid_again_near_a_far_edge_teaches_an_outline_and_closes_the_lid() {
+    // Through the teach loop: lid, front, right, then the lid near its back and its left edge.
+    let mut scene = pointpath::scene::Scene::builtin("box_lid").unwrap();
+    let seeds = teach_seeds(&mut scene);
+    let truth = scene.true_seam().unwrap();
+    let mut src = SceneSource::new(&mut scene);
+    let k = src.intrinsics();
+    let mut t = reference_teacher(k);
+    for _ in 0..8 {
+        let f = src.next_frame().unwrap().unwrap();
+        t.push(&f).unwrap();
+    }
+    for s in &seeds {
+        t.confirm_at(300.0, *s).unwrap();
+    }
+    let seam = t.seam().expect("a seam").clone();
+    let kinds: Vec<EdgeKind> = seam.edges.iter().map(|e| e.kind).collect();
+    assert_eq!(
+        kinds,
+        [
+            EdgeKind::Intersection,
+            EdgeKind::Intersection,
+            EdgeKind::Outline,
+            EdgeKind::Outline
+        ]
+    );
+    assert!(seam.closed, "{:?}", seam.warnings);
+    // Within 5 mm of the truth: four times the corner mean `eval seams` measures.
+    for (a, b) in seam.points().iter().zip(truth.points()) {
+        assert!(dist(*a, b) < 0.005, "{a:?} vs truth {b:?}");
+    }
+    let r = t.finish();
+    let doc = pointpath::seam::program::json(r.seam_path.as_ref().unwrap(), &seam);
+    assert_eq!(doc.matches("\"kind\": \"outline\"").count(), 2, "{doc}");
+    // The outline edges are logged with their fit.
+    let outlines = r
+        .events
+        .iter()
+        .filter(|e| e.kind == "edge" && e.detail["kind"] == "outline")
+        .count();
+    assert_eq!(outlines, 2);
+}
+
+#[test]
+fn pointing_at_a_face_again_away_from_a_silhouette_is_no_outline_but_an_error() {
+    // The lid confirmed again where no straight silhouette run passes within reach: the face
+    // is dropped with an error naming the problem, and the seam stays as it was.
+    let mut scene = pointpath::scene::Scene::builtin("box_lid").unwrap();
+    let clean = scene.render(0).clean_m;
+    let seed = |f: &str| {
+        let (x, y) = scene.teach_seed(f, &clean).unwrap();
+        [x as f64, y as f64]
+    };
+    let seeds = [seed("box.top"), seed("box.front"), seed("box.right")];
+    let near_front = seed("box.top~box.front");
+    let mut src = SceneSource::new(&mut scene);
+    let mut t = reference_teacher(src.intrinsics());
+    for _ in 0..8 {
+        let f = src.next_frame().unwrap().unwrap();
+        t.push(&f).unwrap();
+    }
+    for s in &seeds {
+        t.confirm_at(300.0, *s).unwrap();
+    }
+    let before = t.seam().unwrap().points();
+    // The centre, and 4 cm in from the front edge: that edge is a crease to a face in view,
+    // not a silhouette, so it is no outline either.
+    t.confirm_at(400.0, seeds[0]).unwrap();
+    t.confirm_at(500.0, near_front).unwrap();
+    assert_eq!(t.planes().len(), 3, "both faces are dropped");
+    assert_eq!(t.seam().unwrap().points(), before);
+    let r = t.finish();
+    let errs: Vec<&str> = r
+        .events
+        .iter()
+        .filter(|e| e.kind == "error")
+        .map(|e| e.detail["message"].as_str().unwrap())
+        .collect();
+    assert_eq!(errs.len(), 2, "{errs:?}");
+    assert!(errs.iter().all(|m| m.contains("no outline")), "{errs:?}");
+}
+
+/// A seed per teach face of the scene (an outline's near its edge), from a clean render.
+fn teach_seeds(scene: &mut pointpath::scene::Scene) -> Vec<[f64; 2]> {
+    let clean = scene.render(0).clean_m;
+    let faces = scene.cfg.teach_faces.clone();
+    faces
+        .iter()
+        .map(|f| {
+            let (x, y) = scene.teach_seed(f, &clean).unwrap();
+            [x as f64, y as f64]
+        })
+        .collect()
+}
+
+/// A teacher in reference seam mode.
+fn reference_teacher(k: pointpath::frame::Intrinsics) -> Teacher {
+    let o = TeachOptions {
+        seam_mode: SeamMode::Reference,
+        ..TeachOptions::default()
+    };
+    Teacher::new(k, o, None).unwrap()
+}
+
 fn dist(a: [f64; 3], b: [f64; 3]) -> f64 {
     ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
 }
@@ -55,21 +228,11 @@ fn dist(a: [f64; 3], b: [f64; 3]) -> f64 {
 #[test]
 fn undo_and_a_pause_in_the_middle_of_a_seam_keep_what_was_taught() {
     let mut scene = pointpath::scene::Scene::builtin("tray").unwrap();
-    let clean = scene.render(0).clean_m;
-    let faces = scene.cfg.teach_faces.clone();
-    let seeds: Vec<[f64; 2]> = faces
-        .iter()
-        .map(|f| {
-            let (x, y) = scene.face_seed(f, &clean).unwrap();
-            [x as f64, y as f64]
-        })
-        .collect();
+    let seeds = teach_seeds(&mut scene);
     let truth = scene.true_seam().unwrap();
     let mut src = SceneSource::new(&mut scene);
     let k = src.intrinsics();
-    let mut o = TeachOptions::default();
-    o.seam_mode = SeamMode::Reference;
-    let mut t = Teacher::new(k, o, None).unwrap();
+    let mut t = reference_teacher(k);
     let mut push = |t: &mut Teacher, n: usize| {
         for _ in 0..n {
             let f = src.next_frame().unwrap().unwrap();
@@ -139,11 +302,13 @@ fn seam_programs_with_blends_match_their_golden_files() {
             faces: [0, 1],
             start: [-0.1, 0.1, 1.5],
             end: [0.199, 0.1, 1.5],
+            kind: EdgeKind::Intersection,
         },
         SeamEdge {
             faces: [0, 2],
             start: [0.2, 0.099, 1.5],
             end: [0.2, -0.1, 1.5],
+            kind: EdgeKind::Intersection,
         },
     ];
     let seam = build(SeamMode::Reference, planes, edges).unwrap();

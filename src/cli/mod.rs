@@ -15,7 +15,7 @@ pub use eval::{bench, eval_corners, eval_edges, eval_hand, eval_teach};
 pub use live::{eval_live, LiveCli, LiveReport};
 pub use perception::{edge, hand, preprocess};
 pub use robot::{calibrate, program, ProgramCli};
-pub use seam::{eval_seams, SEAM_SCENES};
+pub use seam::{eval_seams, variants as seam_variants, SEAM_SCENES};
 pub use teach::{stream, teach, teach_run, TeachCli, TeachRun};
 
 use crate::io::{self, InputOptions};

@@ -9,6 +9,7 @@ pub mod crease;
 pub mod ends;
 pub mod json;
 pub mod line;
+pub mod outline;
 
 pub use line::{fit_line, intersect};
 
@@ -117,6 +118,26 @@ pub enum EdgeError {
     NearlyParallel { angle: f64, min: f64 },
     #[error("the two regions share no boundary ({found} edge points, at least {min} needed): are the faces adjacent?")]
     NoSharedBoundary { found: usize, min: usize },
+    #[error("no outline of the face near where it was pointed at ({found} boundary points where the face ends against a depth jump; a straight run of at least {min} within {reach_mm:.0} mm of the pointed spot is needed): point at the face close to its far edge")]
+    NoOutline {
+        found: usize,
+        min: usize,
+        reach_mm: f64,
+    },
+}
+
+/// Two regions sharing more than this percentage of the smaller one are the same face.
+pub const SAME_FACE_PCT: f64 = 50.0;
+
+/// The percentage of the smaller region's pixels that the other region shares.
+pub fn overlap_pct(a: &Region, b: &Region) -> f64 {
+    let shared = a
+        .mask
+        .iter()
+        .zip(&b.mask)
+        .filter(|(x, y)| **x && **y)
+        .count();
+    100.0 * shared as f64 / a.pixels.min(b.pixels).max(1) as f64
 }
 
 /// Finds the edge between two grown regions.
@@ -126,14 +147,8 @@ pub fn find_edge(
     b: &Region,
     p: &EdgeParams,
 ) -> Result<EdgeResult, EdgeError> {
-    let shared = a
-        .mask
-        .iter()
-        .zip(&b.mask)
-        .filter(|(x, y)| **x && **y)
-        .count();
-    let overlap = 100.0 * shared as f64 / a.pixels.min(b.pixels).max(1) as f64;
-    if overlap > 50.0 {
+    let overlap = overlap_pct(a, b);
+    if overlap > SAME_FACE_PCT {
         return Err(EdgeError::SamePlane { overlap });
     }
     let min_px = 50;

@@ -4,7 +4,7 @@
 //! each true face (as a clean render shows it), so this measures planes, edges and corners, not
 //! the pointing (`eval hand` and `eval teach` measure that).
 
-use crate::edge::{find_edge, EdgeParams};
+use crate::edge::EdgeParams;
 use crate::params::PreprocessConfig;
 use crate::plane::{grow_with_retry, GrowParams, Grower};
 use crate::scene::Scene;
@@ -27,6 +27,9 @@ pub struct SeamStats {
     pub worst_corner_mean3s_mm: f64,
     /// Hausdorff distance of each attempt's polyline from the true one, mm.
     pub hausdorff_mm: Vec<f64>,
+    /// Per attempt, the largest Hausdorff distance of an outline edge (its stretch of the
+    /// polyline, corner to corner) from the true one, mm; empty when the seam has none.
+    pub outline_hausdorff_mm: Vec<f64>,
     /// Engine time to grow every face, find every edge and build the seam, per attempt: an
     /// upper bound on the work after the last confirm, which only adds one face. ms.
     pub seam_ms: Vec<f64>,
@@ -81,15 +84,61 @@ pub fn teach(
     let found = (0..seeds.len() - 1)
         .map(|i| {
             let faces = edge_faces(mode, i);
-            find_edge(nf, &regions[faces[0]], &regions[faces[1]], &ep)
-                .map_err(|e| format!("edge {i} (faces {faces:?}): {e}"))
+            crate::seam::teach_edge(
+                nf,
+                &regions[faces[0]],
+                &regions[faces[1]],
+                seeds[faces[1]],
+                &ep,
+                &crate::edge::outline::OutlineParams::default(),
+            )
+            .map_err(|e| format!("edge {i} (faces {faces:?}): {e}"))
         })
         .collect::<Result<Vec<_>, _>>()?;
-    let refs: Vec<&crate::edge::EdgeResult> = found.iter().collect();
+    let refs: Vec<&crate::seam::Taught> = found.iter().collect();
     from_edge_results(mode, &refs).ok_or_else(|| "no edges".into())
 }
 
-/// Runs `attempts` renders (noise seed 1000 + attempt) of each scene.
+/// A built-in scene by spec `NAME[/MATERIAL][@SENSOR]`: the workpiece in a material preset
+/// ([`crate::scene::config::Material::presets`]) and the sensor model replaced
+/// ([`crate::scene::config::SensorModel`], by its scene-file name).
+pub fn scene_variant(spec: &str) -> Result<Scene, String> {
+    let (rest, sensor) = match spec.split_once('@') {
+        Some((a, b)) => (a, Some(b)),
+        None => (spec, None),
+    };
+    let (name, material) = match rest.split_once('/') {
+        Some((a, b)) => (a, Some(b)),
+        None => (rest, None),
+    };
+    let base = Scene::builtin(name).map_err(|e| e.to_string())?;
+    if material.is_none() && sensor.is_none() {
+        return Ok(base);
+    }
+    let mut cfg = base.cfg.clone();
+    if let Some(m) = material {
+        cfg = cfg.with_workpiece_material(m)?;
+    }
+    if let Some(sm) = sensor {
+        cfg.noise.model = crate::scene::config::SensorModel::ALL
+            .into_iter()
+            .find(|x| x.name() == sm)
+            .ok_or_else(|| {
+                format!(
+                    "no sensor model '{sm}' (models: {})",
+                    crate::scene::config::SensorModel::ALL
+                        .map(|x| x.name())
+                        .join(", ")
+                )
+            })?;
+        cfg.name = format!("{}@{sm}", cfg.name);
+    }
+    Scene::from_config(cfg, std::path::Path::new(&format!("scenes/{name}.toml")))
+        .map_err(|e| e.to_string())
+}
+
+/// Runs `attempts` renders (noise seed 1000 + attempt) of each scene (a spec of
+/// [`scene_variant`]).
 pub fn run(
     scenes: &[&str],
     attempts: usize,
@@ -99,7 +148,7 @@ pub fn run(
     let cfg = PreprocessConfig::default();
     let mut out = Vec::new();
     for name in scenes {
-        let mut scene = Scene::builtin(name).map_err(|e| e.to_string())?;
+        let mut scene = scene_variant(name)?;
         let truth = scene.true_seam().ok_or_else(|| {
             format!("{name}: not a seam scene (it needs three or more teach faces)")
         })?;
@@ -112,7 +161,7 @@ pub fn run(
             .iter()
             .map(|f| {
                 scene
-                    .face_seed(f, &clean)
+                    .teach_seed(f, &clean)
                     .ok_or_else(|| format!("{name}: face {f} is not in view"))
             })
             .collect::<Result<Vec<_>, _>>()?;
@@ -129,6 +178,7 @@ pub fn run(
         let want = truth.points();
         let mut per_corner = vec![Vec::new(); want.len()];
         let (mut hd, mut failures, mut closed, mut seam_ms) = (Vec::new(), 0, 0, Vec::new());
+        let mut ohd = Vec::new();
         for a in 0..attempts {
             scene.set_seed(1000 + a as u64);
             let frames: Vec<Vec<u16>> = (0..cfg.frames as usize)
@@ -154,6 +204,19 @@ pub fn run(
                             per_corner[i].push(d * 1000.0);
                         }
                         hd.push(crate::seam::hausdorff(&got, &want) * 1000.0);
+                        // Segment k of the polyline is edge k (open or closed).
+                        let outl = s
+                            .edges
+                            .iter()
+                            .enumerate()
+                            .filter(|(_, e)| e.kind == crate::seam::EdgeKind::Outline)
+                            .map(|(k, _)| {
+                                crate::seam::hausdorff(&got[k..k + 2], &want[k..k + 2]) * 1000.0
+                            })
+                            .fold(f64::NAN, f64::max);
+                        if !outl.is_nan() {
+                            ohd.push(outl);
+                        }
                         closed += s.closed as usize;
                     } else {
                         let msg = format!(
@@ -188,6 +251,7 @@ pub fn run(
             mean3s_mm: mean3s,
             worst_corner_mean3s_mm: worst,
             hausdorff_mm: hd,
+            outline_hausdorff_mm: ohd,
             seam_ms,
             closed,
             should_close: truth.closed,
@@ -198,8 +262,19 @@ pub fn run(
 
 /// The table: one row per scene.
 pub fn table(rows: &[SeamStats]) -> String {
+    let mean_max = |v: &[f64]| {
+        if v.is_empty() {
+            "—".to_string()
+        } else {
+            format!(
+                "{:.2} / {:.2}",
+                v.iter().sum::<f64>() / v.len() as f64,
+                v.iter().copied().fold(0.0, f64::max)
+            )
+        }
+    };
     let mut s = format!(
-        "{:<22} {:>8} {:>8} {:>10} {:>12} {:>14} {:>15} {:>9} {:>9}\n",
+        "{:<36} {:>8} {:>6} {:>10} {:>12} {:>13} {:>13} {:>13} {:>9} {:>8}\n",
         "scene",
         "attempts",
         "failed",
@@ -207,25 +282,27 @@ pub fn table(rows: &[SeamStats]) -> String {
         "corner m+3σ",
         "worst corner",
         "hausdorff mm",
+        "outline mm",
         "closed",
         "seam ms"
     );
     for r in rows {
-        let hmax = r.hausdorff_mm.iter().copied().fold(0.0, f64::max);
-        let hmean = r.hausdorff_mm.iter().sum::<f64>() / r.hausdorff_mm.len().max(1) as f64;
-        s +=
-            &format!(
-            "{:<22} {:>8} {:>8} {:>10.2} {:>12.2} {:>14.2} {:>7.2} / {:<5.2} {:>4}/{:<4} {:>9.0}\n",
+        s += &format!(
+            "{:<36} {:>8} {:>6} {:>10.2} {:>12.2} {:>13.2} {:>13} {:>13} {:>4}/{:<4} {:>8.0}\n",
             r.scene,
             r.attempts,
             r.failures,
             r.mean_mm,
             r.mean3s_mm,
             r.worst_corner_mean3s_mm,
-            hmean,
-            hmax,
+            mean_max(&r.hausdorff_mm),
+            mean_max(&r.outline_hausdorff_mm),
             r.closed,
-            if r.should_close { r.attempts - r.failures } else { 0 },
+            if r.should_close {
+                r.attempts - r.failures
+            } else {
+                0
+            },
             {
                 let mut t = r.seam_ms.clone();
                 t.sort_by(f64::total_cmp);
@@ -233,5 +310,5 @@ pub fn table(rows: &[SeamStats]) -> String {
             }
         );
     }
-    s + "corner: every corner over every attempt; worst corner: the largest per-corner mean + 3σ; hausdorff: mean / max over attempts; closed: attempts that closed / that should; seam ms: median engine time for all faces and edges (the work after the last confirm is one face of it)\n"
+    s + "corner: every corner over every attempt; worst corner: the largest per-corner mean + 3σ; hausdorff: the polyline's, mean / max over attempts; outline: the worst outline edge's Hausdorff (corner to corner), mean / max; closed: attempts that closed / that should; seam ms: median engine time for all faces and edges (the work after the last confirm is one face of it)\n"
 }

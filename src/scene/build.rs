@@ -93,6 +93,9 @@ impl Scene {
         let mut statics = Vec::new();
         let mut faces = BTreeMap::new();
         let mut creases_w: Vec<(DVec3, DVec3)> = Vec::new();
+        // Every box (centre, rotation, half size, name) for the creases where one rests on
+        // another.
+        let mut solids: Vec<(DVec3, DMat3, DVec3, String)> = Vec::new();
         let table_h = cfg.objects.iter().find_map(|o| match o {
             ObjectConfig::Table { height, .. } => Some(*height),
             _ => None,
@@ -131,6 +134,7 @@ impl Scene {
                     }
                     let c = DVec3::from(*position) + DVec3::Z * h.z;
                     boxes.push((c, r, h));
+                    solids.push((c, r, h, name.clone()));
                     for (fname, f) in box_faces(c, r, h) {
                         faces.insert(format!("{name}.{fname}"), f);
                     }
@@ -266,12 +270,37 @@ impl Scene {
             if cfg.teach_faces.len() < 2 {
                 return Err(invalid("teach_faces must name at least two faces".into()));
             }
-            for f in &cfg.teach_faces {
-                if !faces.contains_key(f) {
+            for (i, entry) in cfg.teach_faces.iter().enumerate() {
+                let (face, beyond) = super::truth::outline_face(entry);
+                if beyond.is_some() && i < 2 {
                     return Err(invalid(format!(
-                        "teach face '{f}' does not exist (faces: {})",
-                        faces.keys().cloned().collect::<Vec<_>>().join(", ")
+                        "teach face '{entry}': an outline ('face~beyond') cannot be the first edge; teach it after an edge between two faces"
                     )));
+                }
+                for f in std::iter::once(face).chain(beyond) {
+                    if !faces.contains_key(f) {
+                        return Err(invalid(format!(
+                            "teach face '{f}' does not exist (faces: {})",
+                            faces.keys().cloned().collect::<Vec<_>>().join(", ")
+                        )));
+                    }
+                }
+            }
+        }
+        // A box resting on another: its bottom edges that lie inside the lower box's top are
+        // concave creases (flush edges are not).
+        for (ca, _, ha, na) in &solids {
+            for (cb, rb, hb, nb) in &solids {
+                if na == nb || ((ca.z - ha.z) - (cb.z + hb.z)).abs() > 1e-3 {
+                    continue;
+                }
+                let f = &faces[&format!("{na}.bottom")];
+                for k in 0..4 {
+                    let (p, q) = (f.corners[k], f.corners[(k + 1) % 4]);
+                    let m = rb.transpose() * ((p + q) * 0.5 - *cb);
+                    if m.x.abs() < hb.x - 1e-3 && m.y.abs() < hb.y - 1e-3 {
+                        creases_w.push((p, q));
+                    }
                 }
             }
         }

@@ -29,7 +29,9 @@ pub struct SceneConfig {
     pub materials: BTreeMap<String, Material>,
     pub objects: Vec<ObjectConfig>,
     /// The faces taught in order, as `"object_name.face"`; they give truth planes and the true
-    /// edge (the first two), and with more than two the true seam.
+    /// edge (the first two), and with more than two the true seam. From the third on, an entry
+    /// `"a.face~a.other"` is face `a.face` confirmed again near its edge with `a.other` (a face
+    /// out of view): an outline edge, whose truth is that edge.
     #[serde(default)]
     pub teach_faces: Vec<String>,
     /// How a seam's further edges pair its faces (with more than two teach faces).
@@ -206,6 +208,50 @@ fn d_mpr() -> f64 {
 }
 
 impl Material {
+    /// The renderer's material presets by name: cardboard, aluminium treated with developer
+    /// spray, raw aluminium, painted (the values of the shipped scenes; sources in
+    /// `scene::random`'s module doc).
+    pub fn presets() -> BTreeMap<String, Material> {
+        let mut m = BTreeMap::new();
+        m.insert("cardboard".to_string(), Material::matte());
+        m.insert(
+            "aluminium_treated".into(),
+            Material {
+                noise_scale: 1.2,
+                dropout: 0.003,
+                dropout_grazing: 0.08,
+                outlier_prob: 0.0005,
+                outlier_mm: 15.0,
+                multipath_mm: 2.0,
+                ..Material::matte()
+            },
+        );
+        m.insert(
+            "aluminium_raw".into(),
+            Material {
+                noise_scale: 1.6,
+                dropout: 0.02,
+                dropout_grazing: 0.25,
+                saturation: 0.25,
+                specular_deg: 8.0,
+                outlier_prob: 0.01,
+                outlier_mm: 40.0,
+                multipath_mm: 6.0,
+                multipath_range_m: 0.03,
+            },
+        );
+        m.insert(
+            "painted".into(),
+            Material {
+                dropout: 0.0005,
+                dropout_grazing: 0.02,
+                multipath_mm: 0.0,
+                ..Material::matte()
+            },
+        );
+        m
+    }
+
     /// Cardboard-like Lambertian surface.
     pub fn matte() -> Self {
         Material {
@@ -267,6 +313,28 @@ pub enum ObjectConfig {
         y: f64,
         material: String,
     },
+}
+
+impl SceneConfig {
+    /// The scene with every workpiece object (not the table or wall) in the preset material
+    /// `name` (see [`Material::presets`]), its name suffixed with it.
+    pub fn with_workpiece_material(mut self, name: &str) -> Result<SceneConfig, String> {
+        let presets = Material::presets();
+        let m = presets.get(name).ok_or_else(|| {
+            format!(
+                "no material preset '{name}' (presets: {})",
+                presets.keys().cloned().collect::<Vec<_>>().join(", ")
+            )
+        })?;
+        self.materials.insert(name.to_string(), m.clone());
+        for o in &mut self.objects {
+            if let ObjectConfig::Box { material, .. } | ObjectConfig::Angle { material, .. } = o {
+                *material = name.to_string();
+            }
+        }
+        self.name = format!("{}/{name}", self.name);
+        Ok(self)
+    }
 }
 
 impl ObjectConfig {

@@ -38,7 +38,7 @@ pub enum SceneError {
 }
 
 /// The built-in scenes shipped in `scenes/`, compiled in so `pointpath teach` runs with no files.
-pub const BUILTIN: [(&str, &str); 10] = [
+pub const BUILTIN: [(&str, &str); 12] = [
     (
         "cardboard_box",
         include_str!("../../scenes/cardboard_box.toml"),
@@ -67,4 +67,6 @@ pub const BUILTIN: [(&str, &str); 10] = [
         include_str!("../../scenes/tray_aluminium.toml"),
     ),
     ("box_corner", include_str!("../../scenes/box_corner.toml")),
+    ("box_lid", include_str!("../../scenes/box_lid.toml")),
+    ("l_bracket", include_str!("../../scenes/l_bracket.toml")),
 ];

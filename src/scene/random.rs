@@ -45,7 +45,6 @@ use super::config::{
 use crate::frame::Intrinsics;
 use crate::rng::Rng;
 use glam::DVec3;
-use std::collections::BTreeMap;
 
 /// How the operator points.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
@@ -137,47 +136,6 @@ impl Draw {
     fn pick<T: Copy>(&mut self, v: &[T]) -> T {
         v[((self.0.uniform() * v.len() as f64) as usize).min(v.len() - 1)]
     }
-}
-
-fn materials() -> BTreeMap<String, Material> {
-    let mut m = BTreeMap::new();
-    m.insert("cardboard".to_string(), Material::matte());
-    m.insert(
-        "aluminium_treated".into(),
-        Material {
-            noise_scale: 1.2,
-            dropout: 0.003,
-            dropout_grazing: 0.08,
-            outlier_prob: 0.0005,
-            outlier_mm: 15.0,
-            multipath_mm: 2.0,
-            ..Material::matte()
-        },
-    );
-    m.insert(
-        "aluminium_raw".into(),
-        Material {
-            noise_scale: 1.6,
-            dropout: 0.02,
-            dropout_grazing: 0.25,
-            saturation: 0.25,
-            specular_deg: 8.0,
-            outlier_prob: 0.01,
-            outlier_mm: 40.0,
-            multipath_mm: 6.0,
-            multipath_range_m: 0.03,
-        },
-    );
-    m.insert(
-        "painted".into(),
-        Material {
-            dropout: 0.0005,
-            dropout_grazing: 0.02,
-            multipath_mm: 0.0,
-            ..Material::matte()
-        },
-    );
-    m
 }
 
 /// A face of the workpiece or bench in world coordinates: corners (counter-clockwise from
@@ -635,7 +593,7 @@ fn try_generate(seed: u64, attempt: u64) -> Option<RandomScene> {
             },
         },
         noise,
-        materials: materials(),
+        materials: Material::presets(),
         objects,
         teach_faces: faces.to_vec(),
         seam: None,

@@ -31,34 +31,68 @@ impl Scene {
     }
 
     /// The true seam through the teach faces (three or more) in the scene's seam mode: its
-    /// edges clipped to their faces, its corners where three true planes meet.
+    /// edges clipped to their faces, its corners where three true planes meet. A teach face
+    /// `"a~b"` is face `a` confirmed near its edge with face `b` (out of view): an outline
+    /// edge, whose boundary plane is `b`'s.
     pub fn true_seam(&self) -> Option<crate::seam::Seam> {
         let names = &self.cfg.teach_faces;
         if names.len() < 3 {
             return None;
         }
         let mode = self.cfg.seam.unwrap_or_default();
+        let plane = |n: &str| {
+            self.face_plane(n).map(|p| crate::plane::Plane {
+                normal: p.normal,
+                d: p.d,
+            })
+        };
         let planes = names
             .iter()
-            .map(|n| {
-                self.face_plane(n).map(|p| crate::plane::Plane {
-                    normal: p.normal,
-                    d: p.d,
-                })
-            })
+            .map(|n| plane(outline_face(n).0))
             .collect::<Option<Vec<_>>>()?;
-        let edges = (0..names.len() - 1)
+        let pieces = (0..names.len() - 1)
             .map(|i| {
-                let faces = crate::seam::edge_faces(mode, i);
-                let (s, e) = self.true_edge_between(&names[faces[0]], &names[faces[1]])?;
-                Some(crate::seam::SeamEdge {
-                    faces,
+                let [a, b] = crate::seam::edge_faces(mode, i);
+                let (fa, (fb, beyond)) = (outline_face(&names[a]).0, outline_face(&names[b]));
+                let (s, e, outline) = match beyond {
+                    Some(y) => {
+                        let (s, e) = self.true_edge_between(fb, y)?;
+                        (s, e, Some(plane(y)?))
+                    }
+                    None => {
+                        let (s, e) = self.true_edge_between(fa, fb)?;
+                        (s, e, None)
+                    }
+                };
+                Some(crate::seam::Piece {
                     start: s,
                     end: e,
+                    outline,
                 })
             })
             .collect::<Option<Vec<_>>>()?;
-        crate::seam::build(mode, planes, edges)
+        crate::seam::assemble(mode, planes, &pieces)
+    }
+
+    /// A seed on face `name` for teaching: deep inside it ([`Scene::face_seed`]), or for an
+    /// outline entry `"a~b"` on face `a` 4 cm in from the middle of its edge with `b`.
+    pub fn teach_seed(&self, name: &str, clean_m: &[f32]) -> Option<(i64, i64)> {
+        let (face, beyond) = outline_face(name);
+        let Some(b) = beyond else {
+            return self.face_seed(face, clean_m);
+        };
+        let (s, e) = self.true_edge_between(face, b)?;
+        let nb = glam::DVec3::from(self.face_plane(b)?.normal);
+        let mid = (glam::DVec3::from(s) + glam::DVec3::from(e)) * 0.5 - nb * 0.04;
+        let [u, v] = self.intrinsics.project(mid.to_array())?;
+        let w = self.intrinsics.width as i64;
+        self.face_pixels(face, clean_m)
+            .into_iter()
+            .map(|i| (i as i64 % w, i as i64 / w))
+            .min_by(|a, b| {
+                let d = |p: &(i64, i64)| (p.0 as f64 - u).powi(2) + (p.1 as f64 - v).powi(2);
+                d(a).total_cmp(&d(b))
+            })
     }
 
     /// The pixels of a clean render (`clean_m`, per-pixel depth in metres) that show the named
@@ -246,5 +280,14 @@ impl Scene {
             tip_visible: false,
             hand_visible: false,
         }
+    }
+}
+
+/// A teach face entry as (face, the face out of view beyond its outline edge): `"a~b"` is
+/// face `a` near its edge with `b`; a plain name has none.
+pub fn outline_face(name: &str) -> (&str, Option<&str>) {
+    match name.split_once('~') {
+        Some((a, b)) => (a, Some(b)),
+        None => (name, None),
     }
 }

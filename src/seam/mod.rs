@@ -1,7 +1,9 @@
 //! Seams of several edges: a polyline through the faces an operator confirmed in turn, its
 //! interior corners where three planes meet (computed analytically when they are well
 //! conditioned, else the nearest points of the two edge lines, with a warning), closed when its
-//! last edge meets its first.
+//! last edge meets its first. An edge may be an outline of a face (where it ends against nothing
+//! in view, [`crate::edge::outline`]): it stands between the face and the plane through the
+//! outline perpendicular to it, so its corners are three-plane corners too.
 
 pub mod program;
 
@@ -35,6 +37,18 @@ pub const MAX_CORNER_SHIFT_M: f64 = 0.05;
 /// corner of its last and first edge may lie for the seam to close, as a multiple of it.
 pub const CLOSE_EXTENT: f64 = 1.5;
 
+/// What kind of edge a seam edge is.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum EdgeKind {
+    /// Where two confirmed faces' planes meet.
+    #[default]
+    Intersection,
+    /// Where a confirmed face ends against a depth jump; its second plane is the boundary
+    /// plane through the outline, perpendicular to the face.
+    Outline,
+}
+
 /// One edge of a seam: the faces (indices into the seam's planes) and its ends as measured on
 /// its own (before the corners join it to its neighbours).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
@@ -42,6 +56,49 @@ pub struct SeamEdge {
     pub faces: [usize; 2],
     pub start: [f64; 3],
     pub end: [f64; 3],
+    pub kind: EdgeKind,
+}
+
+/// One taught edge before the seam is assembled: its measured ends and, for an outline, the
+/// boundary plane standing in for the face out of view.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Piece {
+    pub start: [f64; 3],
+    pub end: [f64; 3],
+    pub outline: Option<Plane>,
+}
+
+/// The seam through `pieces` (edge i taught with face i + 1, see [`edge_faces`]) on the
+/// confirmed faces' planes. A face confirmed for an outline is the face it outlines again: in
+/// chain mode the next edge joins that face. Each outline's boundary plane is appended to the
+/// planes, and its edge lies between the outlined face and it.
+pub fn assemble(mode: SeamMode, face_planes: Vec<Plane>, pieces: &[Piece]) -> Option<Seam> {
+    if face_planes.len() != pieces.len() + 1 {
+        return None;
+    }
+    let mut alias: Vec<usize> = (0..face_planes.len()).collect();
+    let mut planes = face_planes;
+    let mut edges = Vec::with_capacity(pieces.len());
+    for (i, pc) in pieces.iter().enumerate() {
+        let [a, b] = edge_faces(mode, i);
+        let a = alias[a];
+        let (faces, kind) = match pc.outline {
+            Some(bp) => {
+                alias[b] = a;
+                planes[b] = planes[a];
+                planes.push(bp);
+                ([a, planes.len() - 1], EdgeKind::Outline)
+            }
+            None => ([a, alias[b]], EdgeKind::Intersection),
+        };
+        edges.push(SeamEdge {
+            faces,
+            start: pc.start,
+            end: pc.end,
+            kind,
+        });
+    }
+    build(mode, planes, edges)
 }
 
 /// How a corner of the polyline was found.
@@ -306,27 +363,77 @@ pub fn build(mode: SeamMode, planes: Vec<Plane>, edges: Vec<SeamEdge>) -> Option
     })
 }
 
-/// The seam through edges found by [`crate::edge::find_edge`], in teaching order (edge i
-/// between the faces [`edge_faces`] gives): each face's plane as fitted for the first edge it
-/// is in, each edge's ends from its accurate segment.
-pub fn from_edge_results(mode: SeamMode, results: &[&crate::edge::EdgeResult]) -> Option<Seam> {
+/// A taught edge of a seam: between two confirmed faces, or an outline of one.
+#[derive(Clone, Debug, Serialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum Taught {
+    Intersection(crate::edge::EdgeResult),
+    Outline(crate::edge::outline::OutlineEdge),
+}
+
+impl Taught {
+    /// The accurate segment (intersection) or the fitted outline.
+    pub fn segment(&self) -> &crate::edge::Segment {
+        match self {
+            Taught::Intersection(e) => e.segment(crate::edge::Method::Accurate),
+            Taught::Outline(o) => &o.segment,
+        }
+    }
+}
+
+/// The edge taught by confirming region `b` after region `a`: an outline of `a` near the
+/// pointed pixel `near_px` when `b` is the same face again (they share more than
+/// [`crate::edge::SAME_FACE_PCT`] and their planes are closer than the edge's smallest angle),
+/// else the two faces' intersection.
+pub fn teach_edge(
+    nf: &crate::plane::NormalFrame,
+    a: &crate::plane::Region,
+    b: &crate::plane::Region,
+    near_px: (i64, i64),
+    ep: &crate::edge::EdgeParams,
+    op: &crate::edge::outline::OutlineParams,
+) -> Result<Taught, crate::edge::EdgeError> {
+    if crate::edge::overlap_pct(a, b) > crate::edge::SAME_FACE_PCT
+        && a.plane.angle_deg(&b.plane) < ep.min_angle_deg
+    {
+        let plane = crate::plane::fit::fit(nf, &a.mask, ep.erode_px, 50)?.plane;
+        crate::edge::outline::find_outline(nf, a, &plane, near_px, op).map(Taught::Outline)
+    } else {
+        crate::edge::find_edge(nf, a, b, ep).map(Taught::Intersection)
+    }
+}
+
+/// The seam through taught edges in teaching order (edge i between the faces [`edge_faces`]
+/// gives): each face's plane as fitted for the first edge it is in, each intersection's ends
+/// from its accurate segment, each outline's from its fitted run.
+pub fn from_edge_results(mode: SeamMode, results: &[&Taught]) -> Option<Seam> {
     let mut planes: Vec<Option<Plane>> = vec![None; results.len() + 1];
-    let mut edges = Vec::with_capacity(results.len());
+    let mut pieces = Vec::with_capacity(results.len());
     for (i, e) in results.iter().enumerate() {
         let faces = edge_faces(mode, i);
-        for (j, f) in faces.iter().enumerate() {
-            planes[*f].get_or_insert(e.planes[j].plane);
-        }
-        let s = e.segment(crate::edge::Method::Accurate);
-        edges.push(SeamEdge {
-            faces,
+        let s = e.segment();
+        let outline = match e {
+            Taught::Intersection(r) => {
+                for (j, f) in faces.iter().enumerate() {
+                    planes[*f].get_or_insert(r.planes[j].plane);
+                }
+                None
+            }
+            Taught::Outline(o) => {
+                planes[faces[0]].get_or_insert(o.plane);
+                planes[faces[1]].get_or_insert(o.plane);
+                Some(o.boundary)
+            }
+        };
+        pieces.push(Piece {
             start: s.start,
             end: s.end,
+            outline,
         });
     }
     // Every face is in some edge: reference mode's faces 1.. each in one, face 0 in all.
     let planes = planes.into_iter().collect::<Option<Vec<_>>>()?;
-    build(mode, planes, edges)
+    assemble(mode, planes, &pieces)
 }
 
 impl Seam {
@@ -433,6 +540,7 @@ mod tests {
             faces: [0, i],
             start: a,
             end: b,
+            kind: EdgeKind::Intersection,
         };
         let edges = vec![
             e(1, [-0.197, 0.15, 0.0], [0.197, 0.15, 0.0]),
@@ -515,6 +623,7 @@ mod tests {
                 faces: [0, 2],
                 start: [0.25, 0.152, 0.0],
                 end: [0.45, 0.159, 0.0],
+                kind: EdgeKind::Intersection,
             },
         ];
         let s = build(SeamMode::Reference, planes, edges).unwrap();

@@ -248,7 +248,7 @@ pub fn rapid(p: &SeamPath) -> String {
 /// The JSON document: the targets, the seam's corners, segments and planes (camera frame).
 pub fn json(p: &SeamPath, seam: &Seam) -> String {
     let segments: Vec<serde_json::Value> = (0..seam.corners.len() - 1)
-        .map(|i| serde_json::json!({"from": seam.corners[i].p, "to": seam.corners[i + 1].p, "faces": seam.segment_faces(i), "kind": "intersection"}))
+        .map(|i| serde_json::json!({"from": seam.corners[i].p, "to": seam.corners[i + 1].p, "faces": seam.segment_faces(i), "kind": seam.edges[i.min(seam.edges.len() - 1)].kind}))
         .collect();
     let v = serde_json::json!({
         "frame": p.frame,

@@ -40,6 +40,8 @@ pub struct TeachOptions {
     pub hand: HandParams,
     pub grow: GrowParams,
     pub edge: EdgeParams,
+    /// Outline edges of a seam (a face confirmed again near its far edge).
+    pub outline: crate::edge::outline::OutlineParams,
     pub jog: JogParams,
     pub preprocess: PreprocessConfig,
     /// The background model the hands stand in front of and the normal frame comes from.
@@ -78,6 +80,7 @@ impl Default for TeachOptions {
             hand: HandParams::default(),
             grow: GrowParams::default(),
             edge: EdgeParams::default(),
+            outline: crate::edge::outline::OutlineParams::default(),
             jog: JogParams::default(),
             preprocess: PreprocessConfig::default(),
             background: BackgroundParams::default(),
@@ -162,7 +165,7 @@ pub struct Teacher {
     planes: Vec<SavedPlane>,
     edge: Option<EdgeResult>,
     /// Every edge of the seam after the first, in teaching order (the first is `edge`).
-    more_edges: Vec<EdgeResult>,
+    more_edges: Vec<crate::seam::Taught>,
     seam: Option<crate::seam::Seam>,
     seam_path: Option<crate::seam::program::SeamPath>,
     /// The operator ended the seam (or it closed): further faces are not added.
@@ -583,15 +586,26 @@ impl Teacher {
         let k = self.planes.len() - 1;
         let [a, b] = crate::seam::edge_faces(self.o.seam_mode, k - 1);
         let Some(nf) = self.nf.as_ref() else { return };
-        match find_edge(
+        let seed = (self.planes[b].seed[0], self.planes[b].seed[1]);
+        match crate::seam::teach_edge(
             nf,
             &self.planes[a].region,
             &self.planes[b].region,
+            seed,
             &self.o.edge,
+            &self.o.outline,
         ) {
             Ok(e) => {
-                let s = *e.segment(Method::Accurate);
-                self.sm.event(t, "edge", serde_json::json!({"index": k, "faces": [a, b], "start": s.start, "end": s.end, "angle_deg": e.angle_deg, "edge_points": e.edge_points.len()}));
+                let s = *e.segment();
+                let ev = match &e {
+                    crate::seam::Taught::Intersection(r) => {
+                        serde_json::json!({"index": k, "faces": [a, b], "kind": "intersection", "start": s.start, "end": s.end, "angle_deg": r.angle_deg, "edge_points": r.edge_points.len()})
+                    }
+                    crate::seam::Taught::Outline(o) => {
+                        serde_json::json!({"index": k, "faces": [a, b], "kind": "outline", "start": s.start, "end": s.end, "edge_points": o.points.len(), "rms_mm": o.rms_m * 1000.0})
+                    }
+                };
+                self.sm.event(t, "edge", ev);
                 self.more_edges.push(e);
                 self.rebuild_seam(t);
             }
@@ -613,7 +627,9 @@ impl Teacher {
         if self.more_edges.is_empty() {
             return;
         }
-        let all: Vec<&EdgeResult> = std::iter::once(first).chain(&self.more_edges).collect();
+        let first = crate::seam::Taught::Intersection(first.clone());
+        let all: Vec<&crate::seam::Taught> =
+            std::iter::once(&first).chain(&self.more_edges).collect();
         let Some(seam) = crate::seam::from_edge_results(self.o.seam_mode, &all) else {
             return;
         };
