@@ -30,6 +30,9 @@ struct InputArgs {
     /// Millimetres per PNG depth unit: 1 (Kinect, PCL), 0.2 (TUM), 0.125 (RealSense SR305).
     #[arg(long)]
     depth_unit: Option<f64>,
+    /// The depth topic of a ROS recording (.mcap), when it has several (`info` lists them).
+    #[arg(long)]
+    topic: Option<String>,
 }
 
 #[derive(Subcommand)]
@@ -80,6 +83,11 @@ enum Cmd {
         view_png: Option<PathBuf>,
         #[arg(long, default_value = "10")]
         view_every: usize,
+        /// Also record the teach-in as a ROS 2 MCAP file for Foxglove: depth, display pictures,
+        /// hand, events, gate, planes, edge or seam, path (and with --calib the path in the
+        /// base frame and the camera's tf).
+        #[arg(long)]
+        mcap: Option<PathBuf>,
         /// Play the input at its timestamps (as a camera would deliver it): a frame read more
         /// than four frame periods (133 ms) late is dropped and counted (a live stream is not
         /// paced: its reader keeps the four newest frames).
@@ -175,6 +183,9 @@ enum Cmd {
         /// Write a picture like the paper's Fig. 5: regions, edge points, seeds, the segment.
         #[arg(long)]
         overlay: Option<PathBuf>,
+        /// Also write a ROS 2 MCAP file for Foxglove: the frames averaged, the planes, the edge.
+        #[arg(long)]
+        mcap: Option<PathBuf>,
     },
     /// Find the hands in every frame: palm, fingertips, gestures (raw and debounced), pointed pixel.
     Hand {
@@ -198,6 +209,10 @@ enum Cmd {
         /// depth camera.
         #[arg(long)]
         no_skeleton: bool,
+        /// Also write a ROS 2 MCAP file for Foxglove: depth, overlay pictures, the first hand's
+        /// contour, palm and fingertip, and its debounced gesture changes as log lines.
+        #[arg(long)]
+        mcap: Option<PathBuf>,
     },
     /// Solve the camera → robot-base transform from point pairs (CSV: cam x,y,z, base x,y,z).
     Calibrate {
@@ -236,9 +251,18 @@ enum Cmd {
         #[command(subcommand)]
         what: EvalCmd,
     },
-    /// Summarise an input: a session directory, a folder of depth PNGs, a PNG or a PCD.
+    /// Summarise an input: a session directory, a folder of depth PNGs, a PNG, a PCD, a ROS 2
+    /// .mcap or a ROS 1 .bag (with its topics).
     Info {
         input: PathBuf,
+        #[command(flatten)]
+        args: InputArgs,
+    },
+    /// Convert a recording: any input (session, .mcap, .bag, PNGs) to a session directory, or to
+    /// a ROS 2 .mcap (depth, CameraInfo, skeleton as the Azure Kinect ROS driver's MarkerArray).
+    Convert {
+        input: PathBuf,
+        out: PathBuf,
         #[command(flatten)]
         args: InputArgs,
     },
@@ -347,6 +371,7 @@ impl InputArgs {
         InputOptions {
             intrinsics: self.intrinsics,
             depth_unit_mm: self.depth_unit,
+            topic: self.topic.clone(),
         }
     }
 }
@@ -449,6 +474,7 @@ fn run() -> Result<Option<CliError>, CliError> {
             backend,
             json,
             overlay,
+            mcap,
         } => {
             if seeds.len() != 2 {
                 return Err(CliError::Usage(format!(
@@ -467,6 +493,7 @@ fn run() -> Result<Option<CliError>, CliError> {
                     backend,
                     json.as_deref(),
                     overlay.as_deref(),
+                    mcap.as_deref(),
                 )?
             );
         }
@@ -485,6 +512,7 @@ fn run() -> Result<Option<CliError>, CliError> {
             listen,
             view_png,
             view_every,
+            mcap,
             realtime,
             view,
             seam,
@@ -505,6 +533,7 @@ fn run() -> Result<Option<CliError>, CliError> {
                 listen,
                 view_png,
                 view_every,
+                mcap,
                 realtime,
                 view,
                 seam,
@@ -557,6 +586,7 @@ fn run() -> Result<Option<CliError>, CliError> {
             backend: _,
             background,
             no_skeleton,
+            mcap,
         } => {
             let mut stdout = std::io::stdout().lock();
             let s = cli::hand(
@@ -564,6 +594,7 @@ fn run() -> Result<Option<CliError>, CliError> {
                 args.options(),
                 json.as_deref(),
                 overlay.as_deref(),
+                mcap.as_deref(),
                 background,
                 no_skeleton,
                 tty,
@@ -676,6 +707,9 @@ fn run() -> Result<Option<CliError>, CliError> {
             )?
         ),
         Cmd::Info { input, args } => print!("{}", cli::info(&input, args.options())?),
+        Cmd::Convert { input, out, args } => {
+            print!("{}", cli::convert(&input, &out, args.options(), tty)?)
+        }
     }
     Ok(None)
 }

@@ -387,6 +387,7 @@ fn failing_commands_leave_no_partial_outputs() {
         InputOptions::default(),
         Some(&t.join("h.json")),
         Some(&t.join("ov")),
+        None,
         false,
         false,
         false,
@@ -423,6 +424,7 @@ fn failing_commands_leave_no_partial_outputs() {
         pointpath::gpu::Backend::Cpu,
         Some(&t.join("nodir/e.json")),
         Some(&t.join("ov.png")),
+        None,
     ));
     assert!(e.contains("does not exist"), "{e}");
     assert_eq!(entries(t), vec!["e".to_string(), "s".to_string()]);
@@ -436,6 +438,7 @@ fn failing_commands_leave_no_partial_outputs() {
         pointpath::gpu::Backend::Cpu,
         Some(&t.join("e.json")),
         Some(&t.join("ov.png")),
+        None,
     )
     .unwrap();
     assert!(t.join("e.json").exists() && t.join("ov.png").exists());
@@ -469,6 +472,7 @@ fn hand_streams_valid_json() {
         InputOptions::default(),
         Some(&j),
         None,
+        None,
         false,
         false,
         false,
@@ -487,6 +491,7 @@ fn hand_streams_valid_json() {
     cli::hand(
         &dir,
         InputOptions::default(),
+        None,
         None,
         None,
         false,

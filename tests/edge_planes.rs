@@ -91,6 +91,7 @@ fn real_kinect_v1_box_on_carpet() {
         InputOptions {
             intrinsics: Some([525.0, 525.0, 319.5, 239.5]),
             depth_unit_mm: None,
+            ..InputOptions::default()
         },
     )
     .unwrap();
@@ -302,11 +303,13 @@ fn edge_cli_rejects_all_zero_depth() {
         InputOptions {
             intrinsics: Some([50.0, 50.0, 32.0, 24.0]),
             depth_unit_mm: None,
+            ..InputOptions::default()
         },
         [(10, 10), (40, 40)],
         pointpath::edge::Method::Accurate,
         Grower::Parallel,
         pointpath::gpu::Backend::Cpu,
+        None,
         None,
         None,
     )

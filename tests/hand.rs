@@ -153,6 +153,7 @@ fn skeleton_free_mode_finds_the_open_palm_in_real_sr305_frames() {
         InputOptions {
             intrinsics: Some([476.007, 476.007, 313.683, 242.755]),
             depth_unit_mm: Some(0.125),
+            ..InputOptions::default()
         },
     )
     .unwrap();

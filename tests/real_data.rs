@@ -23,15 +23,16 @@ fn info_works_on_every_real_capture() {
         let opts = InputOptions {
             intrinsics: None,
             depth_unit_mm: unit,
+            ..InputOptions::default()
         };
-        let text = info(&dir, opts).unwrap();
+        let text = info(&dir, opts.clone()).unwrap();
         assert!(
             text.contains("png folder") && text.contains("640×480"),
             "{text}"
         );
         for e in std::fs::read_dir(&dir).unwrap() {
             let p = e.unwrap().path();
-            let text = info(&p, opts).unwrap();
+            let text = info(&p, opts.clone()).unwrap();
             if p.extension().is_some_and(|x| x == "png") {
                 assert!(text.contains("640×480"), "{text}");
                 seen += 1;
@@ -48,6 +49,7 @@ fn real_depth_ranges_match_the_provenance() {
     let opts = InputOptions {
         intrinsics: Some([525.0, 525.0, 319.5, 239.5]),
         depth_unit_mm: None,
+        ..InputOptions::default()
     };
     let i = Input::open(&real().join("pcl_box_on_carpet"), opts).unwrap();
     assert_eq!(i.len(), 3);
@@ -61,6 +63,7 @@ fn real_depth_ranges_match_the_provenance() {
         InputOptions {
             intrinsics: None,
             depth_unit_mm: Some(0.125),
+            ..InputOptions::default()
         },
     )
     .unwrap();

@@ -187,7 +187,11 @@ fn the_window_shows_the_menu_and_the_pause_where_the_png_twin_has_them() {
                     .arg(&p)
                     .status()
                     .is_ok_and(|s| s.success());
-                if ok {
+                // A shot taken while the window was closing (the run ended, or the window went
+                // away during the capture) shows the bare root window: not the window's.
+                let still = child.try_wait().is_ok_and(|s| s.is_none())
+                    && window_rect(&x.display).is_some();
+                if ok && still {
                     if let Ok(im) = image::open(&p) {
                         shots.push(im.to_rgb8());
                     }

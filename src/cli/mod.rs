@@ -111,6 +111,60 @@ pub fn render(
 }
 
 /// `pointpath info`.
+/// `pointpath convert`: any input to a session directory or a ROS 2 MCAP recording.
+pub fn convert(
+    input: &Path,
+    out: &Path,
+    opts: InputOptions,
+    show: bool,
+) -> Result<String, CliError> {
+    let ext = out
+        .extension()
+        .map(|e| e.to_string_lossy().to_ascii_lowercase())
+        .unwrap_or_default();
+    if ext == "bag" {
+        return Err(CliError::Usage(
+            "writing ROS 1 bags is not supported: write a .mcap (rosbags-convert turns it into a ROS 1 bag)".into(),
+        ));
+    }
+    let inp = io::Input::open(input, opts)?;
+    let k = inp.require_intrinsics()?;
+    let bar = progress(inp.len() as u64, show, "frames");
+    let each = |write: &mut dyn FnMut(&crate::frame::Frame) -> Result<(), io::IoError>| {
+        for i in 0..inp.len() {
+            crate::interrupt::check()
+                .map_err(|e| CliError::Usage(format!("{}: {e}", out.display())))?;
+            write(&inp.load(i)?)?;
+            bar.inc(1);
+        }
+        Ok::<(), CliError>(())
+    };
+    let written = if ext == "mcap" {
+        io::output::check_file(out)?;
+        let mut w = io::mcap_out::RecordingWriter::create(out, k)?;
+        each(&mut |f| w.write(f))?;
+        w.finish()?
+    } else {
+        let sensor = inp.sensor.clone().unwrap_or_else(|| inp.kind.to_string());
+        let mut w = io::SessionWriter::create(out, &format!("converted from {sensor}"), k)?;
+        each(&mut |f| w.write_frame(f))?;
+        w.finish()?
+    };
+    bar.finish_and_clear();
+    let bodies = (0..inp.len())
+        .filter(|&i| inp.load(i).is_ok_and(|f| !f.bodies.is_empty()))
+        .count();
+    Ok(format!(
+        "{} ({}) → {}: {} frames, {}×{}, skeletons in {bodies}\n",
+        input.display(),
+        inp.kind,
+        written.display(),
+        inp.len(),
+        k.width,
+        k.height
+    ))
+}
+
 pub fn info(path: &Path, opts: InputOptions) -> Result<String, CliError> {
     Ok(io::info::summary(path, opts)?)
 }

@@ -63,8 +63,9 @@ pub fn edge(
     backend: Backend,
     json: Option<&Path>,
     overlay: Option<&Path>,
+    mcap: Option<&Path>,
 ) -> Result<String, CliError> {
-    for p in json.iter().chain(overlay.iter()) {
+    for p in json.iter().chain(overlay.iter()).chain(mcap.iter()) {
         io::output::check_file(p)?;
     }
     let input = Input::open(path, opts)?;
@@ -108,15 +109,33 @@ pub fn edge(
     };
     let text = serde_json::to_string_pretty(&EdgeJson::from_result(&e, method))
         .map_err(|e| in_file(path, e))?;
+    let mut note = String::new();
+    if let Some(m) = mcap {
+        // The frames the normal frame averaged, then the planes and the edge.
+        let mut rec = io::mcap_out::Recorder::create(m, nf.k)?;
+        let used = crate::params::PreprocessConfig::default().frames as usize;
+        for i in 0..input.len().min(used) {
+            rec.frame(&input.load(i)?, None, None)?;
+        }
+        let s = e.segment(method);
+        let planes: Vec<(crate::plane::Plane, &[bool])> = e
+            .planes
+            .iter()
+            .zip(&regions)
+            .map(|(p, r)| (p.plane, &r.mask[..]))
+            .collect();
+        rec.planes_and_edge(Some(&nf), &planes, vec![s.start, s.end])?;
+        note = format!("recorded {}\n", rec.finish()?.display());
+    }
     match json {
         Some(p) => {
             o.file(p, text.as_bytes())?;
             o.commit()?;
-            Ok(format!("wrote {}\n", p.display()))
+            Ok(format!("wrote {}\n{note}", p.display()))
         }
         None => {
             o.commit()?;
-            Ok(text + "\n")
+            Ok(text + "\n" + &note)
         }
     }
 }
@@ -130,13 +149,14 @@ pub fn hand(
     opts: InputOptions,
     json: Option<&Path>,
     overlay: Option<&Path>,
+    mcap: Option<&Path>,
     background: bool,
     no_skeleton: bool,
     show: bool,
     text: &mut dyn std::io::Write,
 ) -> Result<String, CliError> {
     use crate::hand::track::HandTracker;
-    if let Some(p) = json {
+    for p in json.iter().chain(mcap.iter()) {
         io::output::check_file(p)?;
     }
     if let Some(d) = overlay {
@@ -165,6 +185,10 @@ pub fn hand(
         }
         None => None,
     };
+    let mut rec = mcap
+        .map(|m| io::mcap_out::Recorder::create(m, k))
+        .transpose()?;
+    let mut last_gesture = None;
     let bar = progress(input.len() as u64, show, "frames");
     for i in 0..input.len() {
         crate::interrupt::check().map_err(|e| in_file(path, e))?;
@@ -173,13 +197,8 @@ pub fn hand(
             f.bodies.clear();
         }
         let fh = tracker.push(&f);
-        if let Some((jp, w)) = js.as_mut() {
-            w.push(&fh).map_err(|e| io::IoError::os(jp, e))?;
-        } else {
-            bar.suspend(|| text.write_all(fh.summary().as_bytes()))
-                .map_err(|e| in_file(Path::new("stdout"), e))?;
-        }
-        if let Some(dir) = &odir {
+        // The paper's Fig. 3 picture, for the overlays and the recording.
+        let picture = (odir.is_some() || rec.is_some()).then(|| {
             let mut c = crate::viz::Canvas::from_depth(k.width, k.height, &f.depth);
             for h in &fh.hands {
                 crate::viz::overlay::hand_overlay(
@@ -190,6 +209,28 @@ pub fn hand(
                     k.width as usize,
                 );
             }
+            c
+        });
+        if let (Some(r), Some(c)) = (rec.as_mut(), picture.as_ref()) {
+            let first = fh.hands.first();
+            r.frame(
+                &f,
+                Some((c.width, c.height, &c.rgb)),
+                first.map(|h| &h.detection),
+            )?;
+            let g = first.and_then(|h| h.debounced);
+            if g != last_gesture {
+                r.log(f.t_ms, &format!("gesture {g:?}"))?;
+                last_gesture = g;
+            }
+        }
+        if let Some((jp, w)) = js.as_mut() {
+            w.push(&fh).map_err(|e| io::IoError::os(jp, e))?;
+        } else {
+            bar.suspend(|| text.write_all(fh.summary().as_bytes()))
+                .map_err(|e| in_file(Path::new("stdout"), e))?;
+        }
+        if let (Some(dir), Some(c)) = (&odir, picture.as_ref()) {
             io::png::write_rgb(
                 &dir.join(format!("hand_{i:06}.png")),
                 k.width,
@@ -210,6 +251,9 @@ pub fn hand(
     }
     if let Some(d) = overlay {
         let _ = writeln!(s, "wrote {} overlays to {}", input.len(), d.display());
+    }
+    if let Some(r) = rec {
+        let _ = writeln!(s, "recorded {}", r.finish()?.display());
     }
     Ok(s)
 }

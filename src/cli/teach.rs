@@ -34,6 +34,8 @@ pub struct TeachCli {
     /// with an event).
     pub view_png: Option<PathBuf>,
     pub view_every: usize,
+    /// Record the teach-in as a ROS 2 MCAP file (`--mcap`).
+    pub mcap: Option<PathBuf>,
     /// Play the input at its timestamps, dropping late frames.
     pub realtime: bool,
     /// Show the operator display window (`--view`).
@@ -63,6 +65,7 @@ impl TeachCli {
             listen: None,
             view_png: None,
             view_every: 10,
+            mcap: None,
             realtime: false,
             view: false,
             seam: crate::seam::SeamMode::Chain,
@@ -76,8 +79,11 @@ impl TeachCli {
 pub(super) fn is_recording(spec: &str) -> bool {
     let p = Path::new(spec);
     p.is_dir()
-        || p.extension()
-            .is_some_and(|e| e.eq_ignore_ascii_case("png") || e.eq_ignore_ascii_case("pcd"))
+        || p.extension().is_some_and(|e| {
+            ["png", "pcd", "mcap", "bag"]
+                .iter()
+                .any(|x| e.eq_ignore_ascii_case(x))
+        })
 }
 
 /// Runs the teach loop over the input of `o`: the result, the truth (when the input has one),
@@ -127,6 +133,7 @@ fn teach_loop(
         )));
     }
     opts.blend_m = o.blend_m;
+    opts.mcap = o.mcap.clone();
     if let Some(host) = &o.send_ur {
         opts.link = format!("UR {host}, sent once the path is written");
     }
@@ -169,7 +176,7 @@ fn teach_loop(
     let spec = o.input.clone().unwrap_or_else(|| "cardboard_box".into());
     if is_recording(&spec) {
         let p = Path::new(&spec);
-        let input = Input::open(p, o.input_opts)?;
+        let input = Input::open(p, o.input_opts.clone())?;
         if !o.no_skeleton && !input.has_bodies() {
             return Err(in_file(
                 p,
@@ -284,6 +291,9 @@ pub fn teach(o: &TeachCli) -> Result<Report, CliError> {
     if let Some(j) = &o.json {
         io::output::check_file(j)?;
     }
+    if let Some(m) = &o.mcap {
+        io::output::check_file(m)?;
+    }
     let TeachRun {
         result: r,
         truth,
@@ -326,10 +336,29 @@ pub fn teach(o: &TeachCli) -> Result<Report, CliError> {
             ))
         })
         .or(no_path.map(CliError::Usage));
-    let written = crate::teach::output::write(&r, &doc, &o.out, o.json.as_deref(), &o.workspace)?;
+    let written =
+        match crate::teach::output::write(&r, &doc, &o.out, o.json.as_deref(), &o.workspace) {
+            Ok(w) => w,
+            Err(e) => {
+                // Nothing is written when the outputs are refused: the recording neither.
+                if let Some(Ok(p)) = &r.mcap {
+                    let _ = std::fs::remove_file(p);
+                }
+                return Err(e.into());
+            }
+        };
     if !written.is_empty() {
         let names: Vec<String> = written.iter().map(|p| p.display().to_string()).collect();
         let _ = writeln!(s, "  wrote {}", names.join(", "));
+    }
+    match &r.mcap {
+        Some(Ok(p)) => {
+            let _ = writeln!(s, "  recorded {} (open it in Foxglove)", p.display());
+        }
+        Some(Err(e)) => {
+            failure = failure.or(Some(CliError::Usage(format!("--mcap: {e}"))));
+        }
+        None => {}
     }
     if let Some(host) = &o.send_ur {
         if failure.is_none() {

@@ -27,7 +27,7 @@ pub fn summary(path: &Path, opts: InputOptions) -> Result<String, IoError> {
         .extension()
         .map(|e| e.to_string_lossy().to_ascii_lowercase())
         .unwrap_or_default();
-    if path.is_file() && ext != "png" && ext != "pcd" {
+    if path.is_file() && !matches!(ext.as_str(), "png" | "pcd" | "mcap" | "bag") {
         // Not a depth input: say what it is rather than fail (a capture folder holds readmes too).
         let bytes = crate::limits::read_capped(path, crate::limits::MAX_TEXT_BYTES)
             .map_err(|e| IoError::os(path, e))?;
@@ -40,13 +40,35 @@ pub fn summary(path: &Path, opts: InputOptions) -> Result<String, IoError> {
         } else {
             "binary".to_string()
         };
-        let _ = writeln!(s, "{}: not a depth input ({kind}, {} bytes); depth inputs are session directories, folders of 16-bit PNGs, .png and .pcd", path.display(), bytes.len());
+        let _ = writeln!(s, "{}: not a depth input ({kind}, {} bytes); depth inputs are session directories, folders of 16-bit PNGs, .png, .pcd, ROS 2 .mcap and ROS 1 .bag", path.display(), bytes.len());
         return Ok(s);
     }
-    let input = Input::open(path, opts)?;
+    let input = Input::open(path, opts.clone())?;
     let _ = writeln!(s, "{}: {}", path.display(), input.kind);
     if let Some(sensor) = &input.sensor {
         let _ = writeln!(s, "  sensor:      {sensor}");
+    }
+    if let Some(r) = input.recording() {
+        let _ = writeln!(s, "  topics:");
+        for t in &r.topics {
+            let role = if t.topic == r.depth_topic {
+                "  ← depth"
+            } else if Some(&t.topic) == r.info_topic.as_ref() {
+                "  ← intrinsics"
+            } else if Some(&t.topic) == r.body_topic.as_ref() {
+                "  ← skeletons"
+            } else {
+                ""
+            };
+            let _ = writeln!(
+                s,
+                "    {} ({}, {}): {} messages{role}",
+                t.topic, t.schema, t.encoding, t.messages
+            );
+        }
+        for n in &r.notes {
+            let _ = writeln!(s, "  note:        {n}");
+        }
     }
     let first = input.load(0)?;
     let _ = writeln!(s, "  frames:      {}", input.len());
@@ -72,7 +94,7 @@ pub fn summary(path: &Path, opts: InputOptions) -> Result<String, IoError> {
         }
     }
     let unit = opts.depth_unit_mm.unwrap_or(1.0);
-    if input.kind != "session" && input.kind != "pcd" {
+    if !matches!(input.kind, "session" | "pcd" | "mcap" | "rosbag") {
         let _ = writeln!(
             s,
             "  depth unit:  {unit} mm per PNG unit{}",

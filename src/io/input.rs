@@ -1,16 +1,19 @@
-//! One way to open every supported input: a session directory, a folder of depth PNGs, a PNG, a PCD.
+//! One way to open every supported input: a session directory, a folder of depth PNGs, a PNG, a
+//! PCD, a ROS 2 MCAP recording, a ROS 1 bag.
 
 use super::{pcd, png, IoError, Session};
 use crate::frame::{Frame, Intrinsics};
 use std::path::{Path, PathBuf};
 
 /// How to read inputs that do not describe themselves.
-#[derive(Clone, Copy, Debug, Default)]
+#[derive(Clone, Debug, Default)]
 pub struct InputOptions {
     /// `fx, fy, cx, cy` for PNG inputs (sessions and PCDs carry their own).
     pub intrinsics: Option<[f64; 4]>,
     /// Millimetres per PNG depth unit (1 for Kinect/PCL, 0.2 for TUM, 0.125 for the SR305).
     pub depth_unit_mm: Option<f64>,
+    /// The depth topic of a ROS recording (`--topic`; needed when it has several).
+    pub topic: Option<String>,
 }
 
 #[derive(Clone, Debug)]
@@ -18,6 +21,7 @@ enum Source {
     Session(Session),
     Pngs(Vec<PathBuf>),
     Pcd(pcd::Cloud),
+    Ros(std::sync::Arc<super::ros::Recording>),
 }
 
 /// An opened input: a sequence of frames with (maybe) known intrinsics.
@@ -114,6 +118,21 @@ impl Input {
             .map(|e| e.to_string_lossy().to_ascii_lowercase())
             .unwrap_or_default();
         match ext.as_str() {
+            "mcap" | "bag" => {
+                let (r, kind, ros) = if ext == "mcap" {
+                    (super::ros::Recording::open_mcap(path, opts.topic.as_deref(), opts.intrinsics)?, "mcap", "ROS 2")
+                } else {
+                    (super::ros::Recording::open_bag(path, opts.topic.as_deref(), opts.intrinsics)?, "rosbag", "ROS 1")
+                };
+                Ok(Input {
+                    path: path.into(),
+                    kind,
+                    intrinsics: Some(r.intrinsics),
+                    sensor: Some(format!("{ros} topic {}", r.depth_topic)),
+                    unit_mm: 1.0,
+                    source: Source::Ros(std::sync::Arc::new(r)),
+                })
+            }
             "png" => {
                 let (w, h, kind) = png::probe(path)?;
                 if kind != png::PngKind::Depth16 {
@@ -153,7 +172,7 @@ impl Input {
             }
             _ => Err(IoError::format(
                 path,
-                "unsupported input: expected a session directory, a folder of depth PNGs, a .png or a .pcd",
+                "unsupported input: expected a session directory, a folder of depth PNGs, a .png, a .pcd, a ROS 2 .mcap or a ROS 1 .bag",
             )),
         }
     }
@@ -188,6 +207,7 @@ impl Input {
             Source::Session(s) => s.len(),
             Source::Pngs(p) => p.len(),
             Source::Pcd(_) => 1,
+            Source::Ros(r) => r.len(),
         }
     }
 
@@ -196,10 +216,23 @@ impl Input {
         self.len() == 0
     }
 
-    /// True when some frame carries a skeleton (only sessions can).
+    /// True when some frame carries a skeleton (sessions and ROS recordings with body
+    /// tracking can).
     pub fn has_bodies(&self) -> bool {
-        self.session()
-            .is_some_and(|s| s.doc.frames.iter().any(|f| !f.bodies.is_empty()))
+        match &self.source {
+            Source::Ros(r) => r.has_bodies(),
+            _ => self
+                .session()
+                .is_some_and(|s| s.doc.frames.iter().any(|f| !f.bodies.is_empty())),
+        }
+    }
+
+    /// The ROS recording when the input is one.
+    pub fn recording(&self) -> Option<&super::ros::Recording> {
+        match &self.source {
+            Source::Ros(r) => Some(r),
+            _ => None,
+        }
     }
 
     /// The session when the input is one.
@@ -239,6 +272,7 @@ impl Input {
                     bodies: Vec::new(),
                 })
             }
+            Source::Ros(r) => r.load(i),
             Source::Pcd(c) => Ok(Frame {
                 index: 0,
                 t_ms: 0.0,

@@ -3,9 +3,12 @@
 pub mod info;
 pub mod input;
 pub mod lzf;
+pub mod mcap_out;
 pub mod output;
 pub mod pcd;
 pub mod png;
+pub mod ros;
+pub mod ros_msg;
 pub mod session;
 pub mod source;
 pub mod stream;

@@ -66,6 +66,8 @@ pub struct TeachOptions {
     pub seam_mode: crate::seam::SeamMode,
     /// Blend radius at a seam's corners, metres.
     pub blend_m: f64,
+    /// Also record the teach-in as a ROS 2 MCAP file here (`--mcap`, for Foxglove).
+    pub mcap: Option<std::path::PathBuf>,
 }
 
 /// A frame read this much after its timestamp (relative to the first frame's) is dropped under
@@ -93,6 +95,7 @@ impl Default for TeachOptions {
             link: "no link (programs written at the end)".into(),
             seam_mode: crate::seam::SeamMode::Chain,
             blend_m: crate::seam::program::DEFAULT_BLEND_M,
+            mcap: None,
         }
     }
 }
@@ -140,6 +143,9 @@ pub struct TeachResult {
     pub display: Option<(usize, usize)>,
     /// The operator quit from the display before the input ended.
     pub quit: bool,
+    /// The MCAP recording written (`--mcap`), or why it was not.
+    #[serde(skip)]
+    pub mcap: Option<Result<std::path::PathBuf, String>>,
 }
 
 /// How long one frame took from its arrival to the end of its processing.
@@ -187,6 +193,8 @@ pub struct Teacher {
     shown_jog: Option<([f64; 3], [f64; 3], f64)>,
     timings: Vec<FrameTiming>,
     quit: bool,
+    /// The MCAP recording being written (`--mcap`).
+    recorder: Option<crate::io::mcap_out::Recorder>,
 }
 
 impl Teacher {
@@ -204,7 +212,12 @@ impl Teacher {
             None => None,
         };
         let builder = NormalFrameBuilder::new(k, o.preprocess, gpu.as_ref())?;
+        let recorder = match &o.mcap {
+            Some(p) => Some(crate::io::mcap_out::Recorder::create(p, k)?),
+            None => None,
+        };
         Ok(Teacher {
+            recorder,
             k,
             sm: StateMachine::new(o.teach),
             bg: Background::new(k, o.background),
@@ -351,7 +364,7 @@ impl Teacher {
         let dets = detect_bg(f, &self.k, &self.o.hand, bg);
         let primary = self.hands.choose(&dets);
         let actions = self.sm.step(f, primary, self.k.width);
-        if self.o.view_png.is_some() || self.display.is_some() {
+        if self.o.view_png.is_some() || self.display.is_some() || self.recorder.is_some() {
             self.shown_hand = primary.cloned();
         }
         self.bg.push_except(
@@ -371,6 +384,20 @@ impl Teacher {
             let state = self.display_state();
             if let Some(l) = self.display.as_mut() {
                 l.offer(self.k, f, state);
+            }
+        }
+        if self.recorder.is_some() {
+            let st = self.display_state();
+            let pic = crate::viz::display::draw(f, &self.k, &st).ok();
+            let hand = self.shown_hand.clone();
+            let new_events = self.sm.events[events_before..].to_vec();
+            if let Some(r) = self.recorder.as_mut() {
+                r.frame(
+                    f,
+                    pic.as_ref().map(|c| (c.width, c.height, &c.rgb[..])),
+                    hand.as_ref(),
+                )?;
+                r.events(&new_events)?;
             }
         }
         if let Some((dir, every)) = self.o.view_png.clone() {
@@ -663,8 +690,10 @@ impl Teacher {
     }
 
     /// Ends the run.
-    pub fn finish(self) -> TeachResult {
-        TeachResult {
+    pub fn finish(mut self) -> TeachResult {
+        let recorder = self.recorder.take();
+        let calib = self.o.calib;
+        let mut r = TeachResult {
             gate: self.o.teach.gate,
             events: self.sm.events,
             planes: self.planes,
@@ -681,7 +710,17 @@ impl Teacher {
             timings: self.timings,
             display: self.display.as_ref().map(|l| (l.sent, l.dropped)),
             quit: self.quit,
+            mcap: None,
+        };
+        // The recording ends with what was taught; a failure is reported, the teach-in kept.
+        if let Some(mut rec) = recorder {
+            r.mcap = Some(
+                rec.result(&r, calib.as_ref())
+                    .and_then(|_| rec.finish())
+                    .map_err(|e| e.to_string()),
+            );
         }
+        r
     }
 
     /// The path, once both planes and their edge exist.
