@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # The whole test suite (README's test command). Installs Mesa's software Vulkan driver
 # (lavapipe) when no Vulkan driver is present, Xvfb, ImageMagick and python3 when missing and
-# the Python packages mcap and mcap-ros2-support, then runs every test with cargo-nextest.
+# the Python packages mcap, mcap-ros2-support and rosbags, then runs every test with cargo-nextest.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -41,12 +41,13 @@ if [ ${#need[@]} -gt 0 ]; then
   fi
 fi
 
-# The ROS tests' independent writer and reader: the mcap and mcap-ros2-support Python packages.
-if command -v python3 >/dev/null 2>&1 && ! python3 -c "import mcap_ros2.writer, mcap_ros2.reader" 2>/dev/null; then
-  echo "test: installing the Python packages mcap and mcap-ros2-support"
-  python3 -m pip install --quiet --disable-pip-version-check mcap mcap-ros2-support 2>/dev/null ||
-    python3 -m pip install --quiet --disable-pip-version-check --break-system-packages mcap mcap-ros2-support ||
-    { echo "test: cannot install mcap-ros2-support; the ROS tests will fail" >&2; }
+# The ROS tests' independent writers and readers: the Python packages mcap,
+# mcap-ros2-support and rosbags.
+if command -v python3 >/dev/null 2>&1 && ! python3 -c "import mcap_ros2.writer, mcap_ros2.reader, rosbags.rosbag1" 2>/dev/null; then
+  echo "test: installing the Python packages mcap, mcap-ros2-support and rosbags"
+  python3 -m pip install --quiet --disable-pip-version-check mcap mcap-ros2-support rosbags 2>/dev/null ||
+    python3 -m pip install --quiet --disable-pip-version-check --break-system-packages mcap mcap-ros2-support rosbags ||
+    { echo "test: cannot install the ROS Python packages; the ROS tests will fail" >&2; }
 fi
 
 if cargo nextest --version >/dev/null 2>&1; then

@@ -183,7 +183,8 @@ enum Cmd {
         /// Write a picture like the paper's Fig. 5: regions, edge points, seeds, the segment.
         #[arg(long)]
         overlay: Option<PathBuf>,
-        /// Also write a ROS 2 MCAP file for Foxglove: the frames averaged, the planes, the edge.
+        /// Also write a ROS 2 MCAP file for Foxglove: the frames averaged, the overlay picture,
+        /// the planes, the edge.
         #[arg(long)]
         mcap: Option<PathBuf>,
     },
@@ -258,8 +259,9 @@ enum Cmd {
         #[command(flatten)]
         args: InputArgs,
     },
-    /// Convert a recording: any input (session, .mcap, .bag, PNGs) to a session directory, or to
-    /// a ROS 2 .mcap (depth, CameraInfo, skeleton as the Azure Kinect ROS driver's MarkerArray).
+    /// Convert a recording: any input (session, .mcap, .bag, PNGs) to a session directory, a
+    /// ROS 2 .mcap or a ROS 1 .bag (depth, CameraInfo, skeleton as the Azure Kinect ROS
+    /// driver's MarkerArray).
     Convert {
         input: PathBuf,
         out: PathBuf,

@@ -41,10 +41,7 @@ fn a_16uc1_and_a_big_endian_32fc1_stream_give_the_same_frames_intrinsics_and_ske
     for i in 0..10 {
         let (fa, fb) = (a.load(i).unwrap(), b.load(i).unwrap());
         assert_eq!(fa.depth, fb.depth, "frame {i}");
-        assert!(
-            fa.depth.iter().any(|&d| d == 0),
-            "no-data pixels survive as 0"
-        );
+        assert!(fa.depth.contains(&0), "no-data pixels survive as 0");
         // Header stamps, relative to the first: the scene's 30 frames/s.
         assert!(
             (fa.t_ms - i as f64 * 1000.0 / 30.0).abs() < 1e-3,
@@ -460,13 +457,116 @@ fn convert_turns_an_mcap_into_a_session_and_back_with_frames_intrinsics_and_skel
             }
         }
     }
-    // No ROS 1 writer: refused before anything is written.
-    let o = Command::new(bin)
+}
+
+#[test]
+fn convert_writes_a_ros1_bag_that_the_rosbags_reader_and_pointpath_read_back() {
+    let dir = tempfile::tempdir().unwrap();
+    let bin = env!("CARGO_BIN_EXE_pointpath");
+    let bag = dir.path().join("c.bag");
+    run(Command::new(bin)
         .arg("convert")
+        .arg(fixture("depth16.mcap"))
+        .arg(&bag));
+    assert!(!dir.path().join("c.bag.partial").exists());
+    // pointpath reads it back: the same frames, intrinsics and skeletons.
+    let (a, b) = (
+        open("depth16.mcap", None).unwrap(),
+        Input::open(&bag, InputOptions::default()).unwrap(),
+    );
+    assert_eq!(
+        (b.kind, b.len(), b.intrinsics),
+        ("rosbag", a.len(), a.intrinsics)
+    );
+    for i in 0..a.len() {
+        let (fa, fb) = (a.load(i).unwrap(), b.load(i).unwrap());
+        assert_eq!(fa.depth, fb.depth);
+        assert!((fa.t_ms - fb.t_ms).abs() < 1e-3);
+        assert_eq!(fa.bodies.len(), fb.bodies.len());
+        assert_eq!(fa.bodies[0].joints.len(), fb.bodies[0].joints.len());
+    }
+    // The independent reader: every connection's MD5 is ROS's own for its type, every
+    // message deserializes with its ROS 1 type store, and the depth is the same bytes.
+    let script = r#"
+import json, sys, struct
+from rosbags.rosbag1 import Reader
+from rosbags.typesys import Stores, get_typestore
+ts = get_typestore(Stores.ROS1_NOETIC)
+out = {"digests": {}, "count": 0}
+with Reader(sys.argv[1]) as r:
+    for c in r.connections:
+        out["digests"][c.topic] = [c.digest, ts.generate_msgdef(c.msgtype)[1]]
+    for con, t, raw in r.messages():
+        m = ts.deserialize_ros1(raw, con.msgtype)
+        out["count"] += 1
+        if con.topic == "/depth/image_raw" and "first" not in out:
+            out["first"] = list(struct.unpack("<8H", bytes(m.data[:16])))
+            out["size"] = [m.width, m.height, m.encoding]
+        if con.topic == "/body_tracking_data" and "joints" not in out:
+            out["joints"] = len(m.markers)
+print(json.dumps(out))
+"#;
+    let got: serde_json::Value =
+        serde_json::from_str(&run(Command::new(python()).arg("-c").arg(script).arg(&bag))).unwrap();
+    assert_eq!(got["count"], 30, "{got}");
+    for (topic, d) in got["digests"].as_object().unwrap() {
+        assert_eq!(d[0], d[1], "{topic}: md5 {} but ROS's is {}", d[0], d[1]);
+    }
+    assert_eq!(got["size"], serde_json::json!([128, 106, "16UC1"]));
+    let first: Vec<u64> = a.load(0).unwrap().depth[..8]
+        .iter()
+        .map(|&d| d as u64)
+        .collect();
+    assert_eq!(got["first"], serde_json::json!(first));
+    assert_eq!(
+        got["joints"].as_u64().unwrap() as usize,
+        a.load(0).unwrap().bodies[0].joints.len()
+    );
+}
+
+#[test]
+fn edge_and_hand_write_mcap_recordings_with_their_markers() {
+    let dir = tempfile::tempdir().unwrap();
+    let bin = env!("CARGO_BIN_EXE_pointpath");
+    let (h, s) = (dir.path().join("hand.mcap"), dir.path().join("s"));
+    run(Command::new(bin)
+        .args(["hand", "--backend", "cpu"])
+        .arg(fixture("depth16.mcap"))
+        .arg("--mcap")
+        .arg(&h));
+    let count = |p: &Path| -> std::collections::BTreeMap<String, u64> {
+        let i = Input::open(p, InputOptions::default()).unwrap();
+        let r = i.recording().unwrap();
+        r.topics
+            .iter()
+            .map(|t| (t.topic.clone(), t.messages))
+            .collect()
+    };
+    let c = count(&h);
+    for t in ["/pointpath/depth", "/pointpath/display", "/pointpath/hand"] {
+        assert_eq!(c[t], 10, "{t}: {c:?}");
+    }
+    assert!(c["/pointpath/events"] >= 1, "the gesture changes: {c:?}");
+    // edge on a session of the built-in scene: the averaged frames, the picture, planes, edge.
+    run(Command::new(bin)
+        .args(["render", "cardboard_box", "--frames", "5", "--out"])
+        .arg(&s));
+    let e = dir.path().join("edge.mcap");
+    run(Command::new(bin)
+        .args([
+            "edge",
+            "--backend",
+            "cpu",
+            "--seed",
+            "250,120",
+            "--seed",
+            "260,200",
+        ])
         .arg(&s)
-        .arg(dir.path().join("x.bag"))
-        .output()
-        .unwrap();
-    assert!(!o.status.success() && String::from_utf8_lossy(&o.stderr).contains("ROS 1 bags"));
-    assert!(!dir.path().join("x.bag").exists());
+        .arg("--mcap")
+        .arg(&e));
+    let c = count(&e);
+    assert_eq!(c["/pointpath/depth"], 5);
+    assert_eq!(c["/pointpath/display"], 1);
+    assert_eq!((c["/pointpath/planes"], c["/pointpath/edge"]), (1, 1));
 }

@@ -111,7 +111,8 @@ pub fn render(
 }
 
 /// `pointpath info`.
-/// `pointpath convert`: any input to a session directory or a ROS 2 MCAP recording.
+/// `pointpath convert`: any input to a session directory, a ROS 2 MCAP recording or a ROS 1
+/// bag.
 pub fn convert(
     input: &Path,
     out: &Path,
@@ -122,11 +123,6 @@ pub fn convert(
         .extension()
         .map(|e| e.to_string_lossy().to_ascii_lowercase())
         .unwrap_or_default();
-    if ext == "bag" {
-        return Err(CliError::Usage(
-            "writing ROS 1 bags is not supported: write a .mcap (rosbags-convert turns it into a ROS 1 bag)".into(),
-        ));
-    }
     let inp = io::Input::open(input, opts)?;
     let k = inp.require_intrinsics()?;
     let bar = progress(inp.len() as u64, show, "frames");
@@ -142,6 +138,11 @@ pub fn convert(
     let written = if ext == "mcap" {
         io::output::check_file(out)?;
         let mut w = io::mcap_out::RecordingWriter::create(out, k)?;
+        each(&mut |f| w.write(f))?;
+        w.finish()?
+    } else if ext == "bag" {
+        io::output::check_file(out)?;
+        let mut w = io::bag_out::BagWriter::create(out, k)?;
         each(&mut |f| w.write(f))?;
         w.finish()?
     } else {

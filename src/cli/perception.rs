@@ -114,8 +114,12 @@ pub fn edge(
         // The frames the normal frame averaged, then the planes and the edge.
         let mut rec = io::mcap_out::Recorder::create(m, nf.k)?;
         let used = crate::params::PreprocessConfig::default().frames as usize;
-        for i in 0..input.len().min(used) {
-            rec.frame(&input.load(i)?, None, None)?;
+        // The Fig. 5 picture (regions, edge points, seeds, segment) with the last of them.
+        let pic = crate::viz::overlay::edge_overlay(&nf, &regions, Some(&e), method, seeds);
+        let n = input.len().min(used);
+        for i in 0..n {
+            let shown = (i + 1 == n).then_some((pic.width, pic.height, &pic.rgb[..]));
+            rec.frame(&input.load(i)?, shown, None)?;
         }
         let s = e.segment(method);
         let planes: Vec<(crate::plane::Plane, &[bool])> = e

@@ -649,28 +649,7 @@ impl RecordingWriter {
             .put("/depth/image_raw", ns, &depth_image(ns, frame, f))?;
         self.o
             .put("/depth/camera_info", ns, &camera_info(ns, frame, &k))?;
-        let mut markers = Vec::new();
-        for b in &f.bodies {
-            for (j, name) in super::ros::K4ABT_TO_KINECT_V2 {
-                let Some(p) = b.tracked(name) else { continue };
-                let mut m = marker(
-                    ns,
-                    "",
-                    (b.id * 100 + j as u32) as i32,
-                    SPHERE,
-                    (p.p, IDENTITY),
-                    [0.05, 0.05, 0.05],
-                    [0.9, 0.3, 0.3, 1.0],
-                    vec![],
-                );
-                m.header.frame_id = frame.into();
-                m.lifetime = Time {
-                    sec: 0,
-                    nanosec: 250_000_000,
-                };
-                markers.push(m);
-            }
-        }
+        let markers = body_markers(ns, frame, f);
         self.o
             .put("/body_tracking_data", ns, &MarkerArray { markers })
     }
@@ -680,8 +659,36 @@ impl RecordingWriter {
     }
 }
 
+/// A frame's bodies as the Azure Kinect ROS driver's markers: a sphere per joint,
+/// `id = body × 100 + k4abt joint`, joints without a counterpart or not tracked left out.
+pub(crate) fn body_markers(ns: u64, frame: &str, f: &Frame) -> Vec<Marker> {
+    let mut markers = Vec::new();
+    for b in &f.bodies {
+        for (j, name) in super::ros::K4ABT_TO_KINECT_V2 {
+            let Some(p) = b.tracked(name) else { continue };
+            let mut m = marker(
+                ns,
+                "",
+                (b.id * 100 + j as u32) as i32,
+                SPHERE,
+                (p.p, IDENTITY),
+                [0.05, 0.05, 0.05],
+                [0.9, 0.3, 0.3, 1.0],
+                vec![],
+            );
+            m.header.frame_id = frame.into();
+            m.lifetime = Time {
+                sec: 0,
+                nanosec: 250_000_000,
+            };
+            markers.push(m);
+        }
+    }
+    markers
+}
+
 /// A frame's depth as a 16UC1 Image (millimetres, little-endian).
-fn depth_image(ns: u64, frame: &str, f: &Frame) -> Image {
+pub(crate) fn depth_image(ns: u64, frame: &str, f: &Frame) -> Image {
     let mut data = Vec::with_capacity(f.depth.len() * 2);
     for d in &f.depth {
         data.extend_from_slice(&d.to_le_bytes());
@@ -698,7 +705,7 @@ fn depth_image(ns: u64, frame: &str, f: &Frame) -> Image {
 }
 
 /// A CameraInfo for pinhole intrinsics `k` (no distortion).
-fn camera_info(ns: u64, frame: &str, k: &Intrinsics) -> CameraInfo {
+pub(crate) fn camera_info(ns: u64, frame: &str, k: &Intrinsics) -> CameraInfo {
     CameraInfo {
         header: header(ns, frame),
         height: k.height,

@@ -1,5 +1,6 @@
 //! File formats: the session recording directory, 16-bit depth PNGs (mm, TUM, any unit), organized PCD.
 
+pub mod bag_out;
 pub mod info;
 pub mod input;
 pub mod lzf;
