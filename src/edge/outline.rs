@@ -113,6 +113,9 @@ fn samples(
     let (w, h) = (nf.k.width as i64, nf.k.height as i64);
     let depth = |x: i64, y: i64| nf.depth_mm[(y * w + x) as usize] as f64 / 1000.0;
     let mut out = Vec::new();
+    // Reused for every boundary pixel and direction.
+    let mut walk: Vec<(f64, f64, f64)> = Vec::with_capacity(p.walk_px);
+    let mut measured: Vec<usize> = Vec::with_capacity(p.walk_px);
     for (i, &m) in region.mask.iter().enumerate() {
         if !m || nf.vertices[i][3] <= 0.0 {
             continue;
@@ -129,7 +132,7 @@ fn samples(
             // (offset in pixels, measured depth, plane depth) out along the direction, after
             // the face's own pixels that the region stopped short of (rounded normals at its
             // rim): they are on the plane, and the last of them is the last face pixel.
-            let mut walk: Vec<(f64, f64, f64)> = Vec::with_capacity(p.walk_px);
+            walk.clear();
             let (mut face_j, mut last) = (0i64, last);
             let mut inside = false;
             for j in 1..=p.walk_px as i64 {
@@ -153,7 +156,8 @@ fn samples(
             if inside {
                 continue;
             }
-            let measured: Vec<usize> = (0..walk.len()).filter(|&k| walk[k].1 > 0.0).collect();
+            measured.clear();
+            measured.extend((0..walk.len()).filter(|&k| walk[k].1 > 0.0));
             let share = match measured.first() {
                 None if walk.is_empty() => continue, // the walk stayed on the face
                 None => face_j as f64 + 0.5,

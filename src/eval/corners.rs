@@ -155,15 +155,13 @@ pub fn run(
         let mut swapped = [0usize; 2];
         let mut failures = 0;
         for a in 0..attempts {
-            scene.set_seed(1000 + a as u64);
-            let frames: Vec<Vec<u16>> = (0..cfg.frames as usize)
-                .map(|i| scene.render(i).frame.depth)
-                .collect();
-            let refs: Vec<&[u16]> = frames.iter().map(|f| f.as_slice()).collect();
-            let nf = builder.build(&refs).map_err(|e| e.to_string())?;
-            if let Some(g) = grower_gpu.as_mut() {
-                g.upload(&nf).map_err(|e| e.to_string())?;
-            }
+            let nf = super::attempt_normal_frame(
+                &mut scene,
+                a,
+                &mut builder,
+                cfg.frames as usize,
+                grower_gpu.as_mut(),
+            )?;
             match edge_from_seeds(&nf, seeds, grower, &gp, &ep, grower_gpu.as_mut()) {
                 Ok((e, _)) => {
                     for (j, m) in [Method::Paper, Method::Accurate].into_iter().enumerate() {

@@ -180,15 +180,13 @@ pub fn run(
         let (mut hd, mut failures, mut closed, mut seam_ms) = (Vec::new(), 0, 0, Vec::new());
         let mut ohd = Vec::new();
         for a in 0..attempts {
-            scene.set_seed(1000 + a as u64);
-            let frames: Vec<Vec<u16>> = (0..cfg.frames as usize)
-                .map(|i| scene.render(i).frame.depth)
-                .collect();
-            let refs: Vec<&[u16]> = frames.iter().map(|f| f.as_slice()).collect();
-            let nf = builder.build(&refs).map_err(|e| e.to_string())?;
-            if let Some(g) = grower.as_mut() {
-                g.upload(&nf).map_err(|e| e.to_string())?;
-            }
+            let nf = super::attempt_normal_frame(
+                &mut scene,
+                a,
+                &mut builder,
+                cfg.frames as usize,
+                grower.as_mut(),
+            )?;
             let t0 = std::time::Instant::now();
             let taught = teach(&nf, &seeds, mode, grower.as_mut());
             seam_ms.push(t0.elapsed().as_secs_f64() * 1000.0);

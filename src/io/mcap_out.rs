@@ -30,7 +30,7 @@ pub const CAMERA_FRAME: &str = "pointpath_camera";
 /// The robot base's frame id.
 pub const BASE_FRAME: &str = "base";
 
-const TOPICS: [(&str, &str); 13] = [
+const TOPICS: [(&str, &str); 12] = [
     ("/pointpath/depth", "sensor_msgs/msg/Image"),
     ("/pointpath/camera_info", "sensor_msgs/msg/CameraInfo"),
     ("/pointpath/display", "sensor_msgs/msg/Image"),
@@ -43,7 +43,6 @@ const TOPICS: [(&str, &str); 13] = [
     ("/pointpath/path_base", "nav_msgs/msg/Path"),
     ("/pointpath/poses", "geometry_msgs/msg/PoseArray"),
     ("/tf_static", "tf2_msgs/msg/TFMessage"),
-    ("/pointpath/seam_corners", "geometry_msgs/msg/PoseArray"),
 ];
 
 /// An MCAP file being written: its channels by topic, written to `OUT.partial` and moved into

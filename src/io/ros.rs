@@ -81,7 +81,7 @@ impl Wire {
 struct Raw {
     wire: Wire,
     topics: BTreeMap<u32, TopicInfo>,
-    msgs: BTreeMap<u32, Vec<(u64, Vec<u8>)>>,
+    msgs: BTreeMap<u32, Vec<Vec<u8>>>,
     schema_text: BTreeMap<u32, String>,
 }
 
@@ -117,7 +117,7 @@ impl Raw {
         ) && t.encoding == self.wire.name();
         if wanted {
             self.schema_text.entry(id).or_insert_with(text);
-            self.msgs.entry(id).or_default().push((0, data));
+            self.msgs.entry(id).or_default().push(data);
         }
     }
 }
@@ -545,7 +545,7 @@ impl Recording {
                     .filter(|id| {
                         msgs.get(id)
                             .and_then(|v| v.first())
-                            .and_then(|(_, d)| image(wire, d).ok())
+                            .and_then(|d| image(wire, d).ok())
                             .is_some_and(|i| {
                                 matches!(i.encoding.as_str(), "16UC1" | "mono16" | "32FC1")
                             })
@@ -576,7 +576,7 @@ impl Recording {
         // Decode the depth frames in stamp order as recorded.
         let mut frames: Vec<(f64, u32, u32, Vec<u16>)> = Vec::new();
         let (mut backwards, mut resized) = (0usize, 0usize);
-        for (i, (_, data)) in msgs.get(&depth_id).into_iter().flatten().enumerate() {
+        for (i, data) in msgs.get(&depth_id).into_iter().flatten().enumerate() {
             let img: Image = image(wire, data).map_err(|e| on(format!("message {i}: {e}")))?;
             let d = depth_mm(&img).map_err(|e| on(format!("message {i}: {e}")))?;
             let t = stamp_ms(&img.header.stamp);
@@ -603,7 +603,7 @@ impl Recording {
             .iter()
             .find(|(_, t)| t.schema == FLOAT32 && t.topic.ends_with("option/Depth Units/value"))
             .and_then(|(id, _)| msgs.get(id)?.first())
-            .and_then(|(_, d)| float32(wire, d).ok())
+            .and_then(|d| float32(wire, d).ok())
             .filter(|u| u.is_finite() && *u > 0.0 && *u < 1.0);
         if let Some(u) = unit {
             let f = u as f64 * 1000.0;
@@ -665,7 +665,7 @@ impl Recording {
             },
             (None, Some(id)) => {
                 let t = &topics[&id].topic;
-                let (_, data) = msgs[&id]
+                let data = msgs[&id]
                     .first()
                     .ok_or_else(|| bad(format!("CameraInfo topic '{t}' has no message")))?;
                 let (cw, ch, ck) =
@@ -710,7 +710,7 @@ impl Recording {
             let foxy = !schema_text
                 .get(&id)
                 .is_some_and(|s| s.contains("texture_resource"));
-            for (i, (_, data)) in msgs[&id].iter().enumerate() {
+            for (i, data) in msgs[&id].iter().enumerate() {
                 let parsed = marker_array(wire, foxy, data);
                 let (stamp, markers) =
                     parsed.map_err(|e| bad(format!("topic '{t}': message {i}: {e}")))?;
@@ -727,15 +727,16 @@ impl Recording {
         } else {
             0.0
         };
+        let mut prev = t0;
         let out: Vec<(f64, Vec<u16>, Vec<Body>)> = frames
-            .iter()
-            .enumerate()
-            .map(|(i, (t, _, _, d))| {
-                if i > 0 && period > 0.0 && t - frames[i - 1].0 > 3.0 * period {
+            .into_iter()
+            .map(|(t, _, _, d)| {
+                if period > 0.0 && t - prev > 3.0 * period {
                     gaps += 1;
                 }
-                let bodies = nearest(&arrays, *t, 50.0).unwrap_or_default();
-                (t - t0, d.clone(), bodies)
+                prev = t;
+                let bodies = nearest(&arrays, t, 50.0).unwrap_or_default();
+                (t - t0, d, bodies)
             })
             .collect();
         if gaps > 0 {
