@@ -121,7 +121,11 @@ pub(super) fn analyse(
     // Skeleton-free, the region is cut around the nearest extremity and may leave its square at
     // the fingers as well as at the arm: the largest circle, as in the paper.
     let pc = if anchor.is_some() {
-        palm_at_arm_end(&sh, &circles)
+        let from = match wrist {
+            Some(WristHint::Point(j, _)) => Some((j[0] - roi.x0 as f64, j[1] - roi.y0 as f64)),
+            _ => None,
+        };
+        palm_at_arm_end(&sh, &circles, from)
     } else {
         circles.iter().copied().max_by(|a, b| a.r.total_cmp(&b.r))
     }?;
@@ -141,15 +145,20 @@ pub(super) fn analyse(
         _ => None,
     };
     let (mut tips, candidates) = fingertips(frame, k, p, &sh, &pc, wd, (palm_p, arm3));
-    // The 3D check: a 2D tip must reach out from the palm in 3D (else it is a knuckle); where
+    // The 3D check: a 2D tip must reach out from the palm in 3D by more than a fist's curled
+    // fingers do (else it is a knuckle, or a mixed pixel at the fist's edge); where
     // k-curvature finds no tip, a finger foreshortened toward the camera still reaches out.
     let reach = |t: &Tip| dist3(t.p, palm_p);
     // Skeleton-free blobs keep the paper's 2D tips: their palm circle, cut around the nearest
     // extremity, is not anchored to a hand joint and can be too large for a reach in radii.
     if anchor.is_some() {
-        tips.retain(|t| t.p[2] > zp + 0.02 || reach(t) >= p.min_tip_reach_radii * r3);
+        tips.retain(|t| reach(t) >= (p.min_tip_reach_radii * r3).max(MIN_TIP_REACH_M));
         if tips.is_empty() {
-            tips = reaching_tips(frame, k, p, &sh, palm_p, zp, (&pc, wd), arm3);
+            let joint = match wrist {
+                Some(WristHint::Point(_, j)) => Some(j),
+                _ => None,
+            };
+            tips = reaching_tips(frame, k, p, &sh, palm_p, zp, (&pc, wd), (arm3, joint));
         }
     }
     let raw = gesture::from_count(tips.len());
@@ -251,12 +260,14 @@ fn repair(frame: &Frame, k: &Intrinsics, roi: &Roi, mut mask: Vec<bool>) -> Vec<
     mask
 }
 
-/// The palm among the empty circles: the largest, unless the mask leaves the ROI (the forearm
-/// entering its square), where a forearm as wide as a fist can hold an empty circle as large as
-/// the palm's. Then the palm is the large circle (within 80 % of the largest radius) at the
-/// arm's far end: the largest of those within one largest radius of the greatest geodesic
-/// distance (through the mask) from where the mask meets the ROI's border.
-fn palm_at_arm_end(sh: &Shape, circles: &[Circle]) -> Option<Circle> {
+/// The palm among the empty circles: a forearm as wide as a fist can hold an empty circle as
+/// large as the palm's, so the palm is the large circle (within 80 % of the largest radius) at
+/// the arm's far end: the largest of those within one largest radius of the greatest geodesic
+/// distance (through the mask) from where the mask meets the ROI's border, or, given the arm's
+/// joint (`from`, ROI pixels: the elbow, else the wrist), from the mask's pixels nearest to it:
+/// a raised forearm is as wide as a fist and need not leave the ROI, but the hand is always at
+/// its far end from the elbow.
+fn palm_at_arm_end(sh: &Shape, circles: &[Circle], from: Option<(f64, f64)>) -> Option<Circle> {
     let r_max = circles.iter().map(|c| c.r).fold(0.0, f64::max);
     let large: Vec<&Circle> = circles.iter().filter(|c| c.r >= 0.8 * r_max).collect();
     let largest = || {
@@ -269,10 +280,22 @@ fn palm_at_arm_end(sh: &Shape, circles: &[Circle]) -> Option<Circle> {
     let (w, h) = (sh.roi.w, sh.roi.h);
     let mut dist = vec![u32::MAX; w * h];
     let mut queue = std::collections::VecDeque::new();
+    let near_joint = from.map(|(jx, jy)| {
+        let d = move |i: usize| ((i % w) as f64 - jx).hypot((i / w) as f64 - jy);
+        let best = (0..w * h)
+            .filter(|&i| sh.mask[i])
+            .map(d)
+            .fold(f64::INFINITY, f64::min);
+        move |i: usize| d(i) <= best + 2.0
+    });
     for y in 0..h {
         for x in 0..w {
             let i = y * w + x;
-            if sh.mask[i] && (x == 0 || y == 0 || x + 1 == w || y + 1 == h) {
+            let source = match &near_joint {
+                Some(f) => f(i),
+                None => x == 0 || y == 0 || x + 1 == w || y + 1 == h,
+            };
+            if sh.mask[i] && source {
                 dist[i] = 0;
                 queue.push_back(i);
             }
@@ -520,6 +543,48 @@ mod tests {
         assert_eq!(merge_rois(&[0], 30, 50), vec![(0, 50)]);
     }
 
+    /// A raised forearm as wide as the fist: two equal circles at either end of a bar that
+    /// stays inside its ROI. The palm is the one at the far end from the given elbow, whichever
+    /// end that is.
+    #[test]
+    fn the_palm_is_at_the_far_end_from_the_elbow() {
+        let roi = Roi {
+            x0: 100,
+            y0: 50,
+            w: 60,
+            h: 20,
+        };
+        let mask: Vec<bool> = (0..60 * 20)
+            .map(|i| (5..55).contains(&(i % 60)) && (5..15).contains(&(i / 60)))
+            .collect();
+        let sh = Shape {
+            roi: &roi,
+            mask: &mask,
+            contour: outer_contour(&Mask {
+                w: 60,
+                h: 20,
+                px: &mask,
+            }),
+        };
+        let circles = [
+            Circle {
+                cx: 10.0,
+                cy: 10.0,
+                r: 5.0,
+            },
+            Circle {
+                cx: 49.0,
+                cy: 10.0,
+                r: 5.0,
+            },
+        ];
+        let at = |from| palm_at_arm_end(&sh, &circles, from).unwrap().cx;
+        assert_eq!(at(Some((1.0, 10.0))), 49.0);
+        assert_eq!(at(Some((58.0, 9.0))), 10.0);
+        // An elbow beyond the ROI (negative ROI coordinates) works the same.
+        assert_eq!(at(Some((-30.0, 10.0))), 49.0);
+    }
+
     #[test]
     fn k_curvature_on_literal_contours() {
         // A square's corner is 90°, a straight run 180°, a spike's tip sharp.
@@ -552,6 +617,19 @@ mod tests {
 /// about 7.7 cm (the hand model's proportions over hand lengths of 16–21 cm).
 pub const MIN_REACH_M: f64 = 0.09;
 
+/// A finger that k-curvature cannot see points toward the camera: its reaching pixels lie at
+/// least this much nearer than the palm's surface, metres.
+pub const REACH_NEARER_M: f64 = 0.03;
+
+/// A fingertip lies at least this much farther from the arm's joint than the palm centre does,
+/// metres: a fingertip of a hand bent 90° at the wrist lies about 5 cm farther from the elbow
+/// than the palm centre, a fist's knuckles about 1 cm, the wrist nearer.
+pub const BEYOND_PALM_M: f64 = 0.03;
+
+/// A 2D fingertip's 3D point lies at least this far from the palm centre, metres: below
+/// [`MIN_REACH_M`] by the error of a palm centre found in the image (up to ~1 cm).
+pub const MIN_TIP_REACH_M: f64 = 0.08;
+
 fn dist3(a: [f64; 3], b: [f64; 3]) -> f64 {
     ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
 }
@@ -561,10 +639,13 @@ fn unit3(v: [f64; 3]) -> Option<[f64; 3]> {
     (l > 1e-9).then(|| [v[0] / l, v[1] / l, v[2] / l])
 }
 
-/// Fingers that reach out in 3D: mask pixels at least [`HandParams::reach_radii`] palm radii
-/// (3D, `r3` metres) from the palm centre, not deeper than the palm by more than 2 cm (a mixed
-/// pixel between the hand and the background lies deeper, never nearer) and inside the cone
-/// about the forearm (`arm3`, the unit elbow → palm direction in 3D, else `wd` in the image);
+/// Fingers that reach out in 3D toward the camera, where k-curvature cannot see them: mask
+/// pixels at least [`HandParams::reach_radii`] palm radii (3D, `r3` metres) and [`MIN_REACH_M`]
+/// from the palm centre, at least [`REACH_NEARER_M`] nearer than the palm's surface (a mixed
+/// pixel between the hand and the background lies deeper, never nearer; a finger at the palm's
+/// depth is in the image's silhouette), inside the cone about the forearm (`arm3`, the unit
+/// elbow → palm direction in 3D, else `wd` in the image) and [`BEYOND_PALM_M`] farther from
+/// the arm's joint than the palm centre (not the wrist, foreshortened toward the camera);
 /// each 8-connected group of at least two such pixels that stays inside the ROI is a finger, its
 /// tip the pixel farthest from the palm (a group reaching the ROI's border is the forearm or the
 /// body leaving the hand's square, not a finger ending in it).
@@ -577,8 +658,11 @@ fn reaching_tips(
     palm: [f64; 3],
     zp: f64,
     (pc, wd): (&Circle, [f64; 2]),
-    arm3: Option<[f64; 3]>,
+    (arm3, joint): (Option<[f64; 3]>, Option<[f64; 3]>),
 ) -> Vec<Tip> {
+    // A fingertip lies beyond the palm as seen from the arm's joint (elbow or wrist); the
+    // wrist and forearm, foreshortened toward the camera, do not.
+    let beyond = |q: [f64; 3]| joint.is_none_or(|j| dist3(q, j) >= dist3(palm, j) + BEYOND_PALM_M);
     let (roi, w) = (sh.roi, k.width as usize);
     let r3 = pc.r * zp / k.fx;
     let cos_max = p.max_angle_deg.to_radians().cos();
@@ -590,7 +674,7 @@ fn reaching_tips(
                 continue;
             }
             let d = frame.depth[(roi.y0 + y) * w + roi.x0 + x] as f64 / 1000.0;
-            if d <= 0.0 || d > zp + 0.02 {
+            if d <= 0.0 || d > zp - REACH_NEARER_M {
                 continue;
             }
             let q = k.deproject((roi.x0 + x) as f64, (roi.y0 + y) as f64, d);
@@ -608,7 +692,7 @@ fn reaching_tips(
                     ol <= pc.r || (ox * wd[0] + oy * wd[1]) / ol >= cos_max
                 }
             };
-            if in_cone {
+            if in_cone && beyond(q) {
                 far[li] = dist;
             }
         }

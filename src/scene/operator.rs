@@ -108,6 +108,10 @@ const RAD: [[f64; 3]; 5] = [
 const BASE_S: [f64; 5] = [0.034, 0.027, 0.009, -0.009, -0.026];
 const PALM_SEMI: [f64; 3] = [0.050, 0.042, 0.014];
 
+/// The largest angle between the forearm and the hand that the arm's pose accepts before it
+/// tries the elbow on the other side, degrees (a wrist flexes by 80–90°).
+pub const MAX_WRIST_BEND_DEG: f64 = 90.0;
+
 /// Builds the hand's shapes (palm ellipsoid, one capsule per phalanx).
 pub fn build_hand(p: &HandPose) -> HandModel {
     let ext = p.gesture.extended();
@@ -482,7 +486,27 @@ pub fn pose(cfg: &OperatorConfig, t: f64, cam: DVec3) -> OperatorPose {
         } else {
             -f - b.up * 0.5 + b.right * side_sign * 0.3
         };
-        let (elbow, wrist2, short) = two_bone(sh, wrist, 0.30 * k * b.arm, 0.27 * k * b.arm, pole);
+        let (upper, fore) = (0.30 * k * b.arm, 0.27 * k * b.arm);
+        let bend = |(elbow, wrist2, _): (DVec3, DVec3, f64)| {
+            (wrist2 - elbow)
+                .normalize_or_zero()
+                .dot(f)
+                .clamp(-1.0, 1.0)
+                .acos()
+        };
+        let mut arm = two_bone(sh, wrist, upper, fore, pole);
+        // A raised hand pointing down (at a bench, from above) with the hanging arm's elbow
+        // below it would bend the wrist by more than the 80–90° a wrist flexes: its elbow goes
+        // back and out instead where that bends the wrist less. (The two-bone arm does not
+        // otherwise limit the wrist: see the randomizer's wrist test.)
+        if bend(arm) > MAX_WRIST_BEND_DEG.to_radians() {
+            let back = -b.fwd + b.right * side_sign * 0.5 - b.up * 0.3;
+            let other = two_bone(sh, wrist, upper, fore, back);
+            if bend(other) < bend(arm) {
+                arm = other;
+            }
+        }
+        let (elbow, wrist2, short) = arm;
         shortfall = shortfall.max(short);
         palm += wrist2 - wrist;
         let hp = HandPose {

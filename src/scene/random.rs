@@ -674,6 +674,65 @@ fn try_generate(seed: u64, attempt: u64) -> Option<RandomScene> {
 mod tests {
     use super::*;
 
+    /// How far the operator's wrists bend (the angle between the forearm and the hand's
+    /// direction), over 20 seeds at 0.1 s steps. A wrist flexes by 80–90°; the two-bone arm does
+    /// not limit it, so some poses bend further. A hand pointing down from above took the
+    /// hanging arm's elbow below it and bent by up to 180°; now its elbow goes back and out
+    /// where that bends less. This measures what is left (16 % of poses beyond 90°, the worst
+    /// 154° when written) and fails if the renderer's arms get worse.
+    #[test]
+    fn wrist_bends_stay_within_their_measured_bounds() {
+        let mut worst: f64 = 0.0;
+        let (mut over, mut all) = (0usize, 0usize);
+        for seed in 0..20 {
+            let r = generate(seed);
+            let scene = super::super::Scene::from_config(r.cfg.clone(), std::path::Path::new("r"))
+                .unwrap_or_else(|e| panic!("seed {seed}: {e}"));
+            let op = r.cfg.operator.as_ref().unwrap();
+            let n = (r.cfg.duration_s * 10.0) as usize;
+            for i in 0..n {
+                let pose = super::super::operator::pose(op, i as f64 * 0.1, scene.cam);
+                for (hp, _) in &pose.hands {
+                    let joint = |j: &str| {
+                        let name = format!(
+                            "{j}{}",
+                            if hp.side.name() == "left" {
+                                "Left"
+                            } else {
+                                "Right"
+                            }
+                        );
+                        pose.joints
+                            .iter()
+                            .find(|(n, _)| *n == name)
+                            .map(|j| j.1)
+                            .unwrap()
+                    };
+                    let fore = (joint("Wrist") - joint("Elbow")).normalize();
+                    let a = fore.dot(hp.f).clamp(-1.0, 1.0).acos().to_degrees();
+                    worst = worst.max(a);
+                    over += (a > 90.0) as usize;
+                    all += 1;
+                    assert!(
+                        a <= 160.0,
+                        "seed {seed} at {:.1} s: the {} wrist bends by {a:.0}°",
+                        i as f64 * 0.1,
+                        hp.side.name()
+                    );
+                }
+            }
+        }
+        let share = over as f64 / all.max(1) as f64;
+        assert!(
+            share < 0.20,
+            "{over} of {all} poses bend a wrist beyond 90°"
+        );
+        assert!(
+            worst > 20.0,
+            "no wrist bends at all ({worst:.0}°): the test measures nothing"
+        );
+    }
+
     /// Every draw of a range of seeds lies inside the documented ranges, writes a scene file
     /// that loads back to the same scene, and the seeds together cover every sensor, both
     /// pointing styles, both hands and both edge kinds (the evaluation's rows are not empty).
