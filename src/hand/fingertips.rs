@@ -120,11 +120,13 @@ pub(super) fn analyse(
     }
     // Skeleton-free, the region is cut around the nearest extremity and may leave its square at
     // the fingers as well as at the arm: the largest circle, as in the paper.
+    // The arm's joint (elbow, else wrist) when the skeleton gives one: its pixel and 3D point.
+    let joint = match wrist {
+        Some(WristHint::Point(px, j)) => Some((px, j)),
+        _ => None,
+    };
     let pc = if anchor.is_some() {
-        let from = match wrist {
-            Some(WristHint::Point(j, _)) => Some((j[0] - roi.x0 as f64, j[1] - roi.y0 as f64)),
-            _ => None,
-        };
+        let from = joint.map(|(j, _)| (j[0] - roi.x0 as f64, j[1] - roi.y0 as f64));
         palm_at_arm_end(&sh, &circles, from)
     } else {
         circles.iter().copied().max_by(|a, b| a.r.total_cmp(&b.r))
@@ -138,12 +140,8 @@ pub(super) fn analyse(
     let palm_p = k.deproject(gx, gy, zp);
     let r3 = pc.r * zp / k.fx;
     // The forearm's 3D direction (elbow or wrist → palm) when the skeleton gives one.
-    let arm3 = match wrist {
-        Some(WristHint::Point(_, j)) => {
-            unit3([palm_p[0] - j[0], palm_p[1] - j[1], palm_p[2] - j[2]])
-        }
-        _ => None,
-    };
+    let arm3 =
+        joint.and_then(|(_, j)| unit3([palm_p[0] - j[0], palm_p[1] - j[1], palm_p[2] - j[2]]));
     let (mut tips, candidates) = fingertips(frame, k, p, &sh, &pc, wd, (palm_p, arm3));
     // The 3D check: a 2D tip must reach out from the palm in 3D by more than a fist's curled
     // fingers do (else it is a knuckle, or a mixed pixel at the fist's edge); where
@@ -154,10 +152,7 @@ pub(super) fn analyse(
     if anchor.is_some() {
         tips.retain(|t| reach(t) >= (p.min_tip_reach_radii * r3).max(MIN_TIP_REACH_M));
         if tips.is_empty() {
-            let joint = match wrist {
-                Some(WristHint::Point(_, j)) => Some(j),
-                _ => None,
-            };
+            let joint = joint.map(|(_, j)| j);
             tips = reaching_tips(frame, k, p, &sh, palm_p, zp, (&pc, wd), (arm3, joint));
         }
     }
@@ -662,7 +657,8 @@ fn reaching_tips(
 ) -> Vec<Tip> {
     // A fingertip lies beyond the palm as seen from the arm's joint (elbow or wrist); the
     // wrist and forearm, foreshortened toward the camera, do not.
-    let beyond = |q: [f64; 3]| joint.is_none_or(|j| dist3(q, j) >= dist3(palm, j) + BEYOND_PALM_M);
+    let beyond_m = joint.map(|j| (j, dist3(palm, j) + BEYOND_PALM_M));
+    let beyond = |q: [f64; 3]| beyond_m.is_none_or(|(j, m)| dist3(q, j) >= m);
     let (roi, w) = (sh.roi, k.width as usize);
     let r3 = pc.r * zp / k.fx;
     let cos_max = p.max_angle_deg.to_radians().cos();

@@ -20,7 +20,7 @@ impl Side {
             Side::Right => "right",
         }
     }
-    fn suffix(self) -> &'static str {
+    pub(crate) fn suffix(self) -> &'static str {
         match self {
             Side::Left => "Left",
             Side::Right => "Right",
@@ -109,7 +109,7 @@ const BASE_S: [f64; 5] = [0.034, 0.027, 0.009, -0.009, -0.026];
 const PALM_SEMI: [f64; 3] = [0.050, 0.042, 0.014];
 
 /// The largest angle between the forearm and the hand that the arm's pose accepts before it
-/// tries the elbow on the other side, degrees (a wrist flexes by 80–90°).
+/// tries the elbow back and out, degrees (a wrist flexes by 80–90°).
 pub const MAX_WRIST_BEND_DEG: f64 = 90.0;
 
 /// Builds the hand's shapes (palm ellipsoid, one capsule per phalanx).
@@ -499,10 +499,11 @@ pub fn pose(cfg: &OperatorConfig, t: f64, cam: DVec3) -> OperatorPose {
         // below it would bend the wrist by more than the 80–90° a wrist flexes: its elbow goes
         // back and out instead where that bends the wrist less. (The two-bone arm does not
         // otherwise limit the wrist: see the randomizer's wrist test.)
-        if bend(arm) > MAX_WRIST_BEND_DEG.to_radians() {
+        let bent = bend(arm);
+        if bent > MAX_WRIST_BEND_DEG.to_radians() {
             let back = -b.fwd + b.right * side_sign * 0.5 - b.up * 0.3;
             let other = two_bone(sh, wrist, upper, fore, back);
-            if bend(other) < bend(arm) {
+            if bend(other) < bent {
                 arm = other;
             }
         }

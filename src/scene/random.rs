@@ -694,19 +694,9 @@ mod tests {
                 let pose = super::super::operator::pose(op, i as f64 * 0.1, scene.cam);
                 for (hp, _) in &pose.hands {
                     let joint = |j: &str| {
-                        let name = format!(
-                            "{j}{}",
-                            if hp.side.name() == "left" {
-                                "Left"
-                            } else {
-                                "Right"
-                            }
-                        );
-                        pose.joints
-                            .iter()
-                            .find(|(n, _)| *n == name)
-                            .map(|j| j.1)
-                            .unwrap()
+                        let name = format!("{j}{}", hp.side.suffix());
+                        let found = pose.joints.iter().find(|(n, _)| *n == name);
+                        found.map(|j| j.1).unwrap()
                     };
                     let fore = (joint("Wrist") - joint("Elbow")).normalize();
                     let a = fore.dot(hp.f).clamp(-1.0, 1.0).acos().to_degrees();
