@@ -51,8 +51,14 @@ fn real_boxes_edges_and_ends_stay_within_bounds() {
 
 /// Teaches the randomized scene of `seed` end to end (rendered, hands found with the learned
 /// background, seeds chosen, planes grown, edge, path) and checks it against the truth.
-fn teaches(seed: u64) {
+fn teaches(seed: u64, sensor: &str, style: &str) {
     let c = run_one(seed, None).unwrap();
+    // The draw is what the test is named for (a changed randomizer redraws the seed).
+    assert_eq!(
+        (c.sensor, c.style),
+        (sensor, style),
+        "seed {seed} draws another scene now"
+    );
     assert_eq!(
         c.outcome,
         Outcome::Success,
@@ -70,21 +76,60 @@ fn teaches(seed: u64) {
     );
 }
 
-// Held-out seeds (10000 on) that `pointpath eval teach --scenes 20` teaches successfully (4 of
-// 20): both sensor models that succeed there, both hands, both pointing styles, concave and
-// convex. They guard what works; the success rate itself is `eval teach`'s figure (README).
+// One tuning-range seed (0–999; `pointpath eval teach --seed 30 --scenes 50` taught 29 of
+// 50 there) for each sensor model and pointing style: touch (or mixed, a touch and a hover,
+// where the sensor had no seed touching both faces) and hover, with both hands, concave and
+// convex edges and hands raised from the start among them. Each must succeed: a path on the
+// right faces, both corners within SUCCESS_MM (10 mm, the success criterion), checked
+// against the truth after the teach-in. They guard what works; the success rate itself is
+// `eval teach`'s figure on held-out seeds (README).
 
 #[test]
-fn randomized_teach_in_flying_removed_touch_and_hover_concave() {
-    teaches(10003);
+fn randomized_teach_in_footprint_touch_left_handed() {
+    teaches(74, "footprint", "touch");
 }
 
 #[test]
-fn randomized_teach_in_flying_removed_left_handed_touch_and_hover_convex() {
-    teaches(10007);
+fn randomized_teach_in_footprint_hover_left_handed_concave_raised_from_start() {
+    teaches(32, "footprint", "hover");
 }
 
 #[test]
-fn randomized_teach_in_footprint_hover_raised_from_start() {
-    teaches(10010);
+fn randomized_teach_in_random_flying_touch() {
+    teaches(43, "random_flying", "touch");
+}
+
+#[test]
+fn randomized_teach_in_random_flying_hover() {
+    teaches(78, "random_flying", "hover");
+}
+
+#[test]
+fn randomized_teach_in_flying_removed_touch_and_hover_left_handed() {
+    teaches(44, "flying_removed", "mixed");
+}
+
+#[test]
+fn randomized_teach_in_flying_removed_hover_concave() {
+    teaches(37, "flying_removed", "hover");
+}
+
+#[test]
+fn randomized_teach_in_contact_holes_touch_and_hover_raised_from_start() {
+    teaches(75, "contact_holes", "mixed");
+}
+
+#[test]
+fn randomized_teach_in_contact_holes_hover() {
+    teaches(76, "contact_holes", "hover");
+}
+
+#[test]
+fn randomized_teach_in_structured_light_touch() {
+    teaches(53, "structured_light", "touch");
+}
+
+#[test]
+fn randomized_teach_in_structured_light_hover() {
+    teaches(41, "structured_light", "hover");
 }

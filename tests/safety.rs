@@ -59,6 +59,7 @@ fn hand(g: Gesture) -> HandDetection {
         tips,
         raw: Some(g),
         pointed_px: None,
+        ray_from: [0.0, 0.0, 1.5],
         wrist_dir: [0.0, -1.0],
         contour: Vec::new(),
         candidates: Vec::new(),

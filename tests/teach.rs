@@ -65,6 +65,7 @@ fn hand(g: Option<Gesture>, cx: f64) -> HandDetection {
         tips,
         raw: g,
         pointed_px: None,
+        ray_from: [0.0, 0.0, 1.5],
         wrist_dir: [0.0, -1.0],
         contour: Vec::new(),
         candidates: Vec::new(),
@@ -115,6 +116,31 @@ fn safety_gate_pauses_at_once_and_resumes_after_the_debounce() {
     assert_eq!(sm.events.last().unwrap().kind, "paused");
     run(&mut sm, 10, false, Some(Gesture::Fist), 200.0, &mut i);
     assert_eq!(sm.events.len(), before + 1);
+}
+
+/// A pointing whose only `point` frames are the debounce's (the frame that publishes it being
+/// the last one showing a tip) still confirms: that frame's tip is the seed. Its tip used to be
+/// cleared as the gesture was published, and the confirming fist did nothing; a pointing that
+/// showed no tip at all says so in the log.
+#[test]
+fn the_frame_that_publishes_point_gives_the_seed() {
+    let mut sm = StateMachine::new(TeachParams::default());
+    let mut i = 0;
+    run(&mut sm, 6, true, Some(Gesture::Fist), 200.0, &mut i);
+    let debounce = TeachParams::default().debounce;
+    run(&mut sm, debounce, true, Some(Gesture::Point), 200.0, &mut i);
+    assert_eq!(sm.gesture(), Some(Gesture::Point));
+    // The hand now shows no detection until the fist is published.
+    for _ in 0..3 {
+        sm.step(&frame(i, true), None, 512);
+        i += 1;
+    }
+    let a = run(&mut sm, debounce, true, Some(Gesture::Fist), 200.0, &mut i);
+    assert!(
+        matches!(a.as_slice(), [Action::SavePlane { tip_px, .. }] if tip_px[0] == 230.0),
+        "{a:?}"
+    );
+    assert!(!sm.events.iter().any(|e| e.kind == "confirm_ignored"));
 }
 
 #[test]

@@ -306,7 +306,7 @@ fn detection(
         p,
         HandSource::Blob,
         &roi,
-        mask,
+        (mask, None),
         Some(WristHint::Dir(wd)),
         None,
     )

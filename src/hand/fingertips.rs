@@ -65,6 +65,10 @@ struct Shape<'a> {
     roi: &'a Roi,
     mask: &'a [bool],
     contour: Vec<(i32, i32)>,
+    /// ROI pixels left out of the mask only because they lie behind the depth band (valid, in
+    /// front of any background): where the contour runs along them, it is the band's cut
+    /// through a surface behind the hand (the torso, a bench), not the hand's silhouette.
+    cut: Option<&'a [bool]>,
 }
 
 impl Shape<'_> {
@@ -87,14 +91,26 @@ pub(super) fn analyse(
     p: &HandParams,
     source: HandSource,
     roi: &Roi,
-    mask: Vec<bool>,
+    (mask, cut): (Vec<bool>, Option<&[bool]>),
     wrist: Option<WristHint>,
     anchor: Option<([f64; 2], f64)>,
 ) -> Option<HandDetection> {
     if mask.iter().filter(|&&m| m).count() < 30 {
         return None;
     }
-    let mask = repair(frame, k, roi, mask);
+    // A flying pixel cuts a finger only where it is a few pixels wide: its radius under 1.5 px (beyond about 2 m for a Kinect v2).
+    let thin = {
+        let w = k.width as usize;
+        let mut zs: Vec<u16> = (0..roi.w * roi.h)
+            .filter(|&j| mask[j])
+            .map(|j| frame.depth[(roi.y0 + j / roi.w) * w + roi.x0 + j % roi.w])
+            .filter(|&d| d > 0)
+            .collect();
+        zs.sort_unstable();
+        zs.get(zs.len() / 2)
+            .is_some_and(|&z| p.finger_radius_m * k.fx / (z as f64 / 1000.0) < 1.5)
+    };
+    let mask = repair(frame, k, roi, mask, cut.filter(|_| thin));
     let contour = outer_contour(&Mask {
         w: roi.w,
         h: roi.h,
@@ -107,6 +123,7 @@ pub(super) fn analyse(
         roi,
         mask: &mask,
         contour,
+        cut,
     };
     // The palm's centre near the skeleton's hand joint when there is one (within `radius` px):
     // else the largest empty circle of a hand with its forearm may sit in the forearm.
@@ -162,8 +179,21 @@ pub(super) fn analyse(
         let db = (b.px[0] - gx).powi(2) + (b.px[1] - gy).powi(2);
         da.total_cmp(&db)
     });
+    // The ray along the finger's axis where it fits, from 10 cm behind the tip.
+    let ray_from = pointing
+        .and_then(|t| {
+            let pts = finger_points(frame, k, &sh, t.p);
+            ray::finger_axis(&pts, t.p, palm_p).map(|a| {
+                [
+                    t.p[0] - a[0] * 0.1,
+                    t.p[1] - a[1] * 0.1,
+                    t.p[2] - a[2] * 0.1,
+                ]
+            })
+        })
+        .unwrap_or(palm_p);
     let pointed_px =
-        pointing.and_then(|t| ray::pointed_surface(frame, k, palm_p, t.p, zp + p.band_back_m));
+        pointing.and_then(|t| ray::pointed_surface(frame, k, ray_from, t.p, zp + p.band_back_m));
     Some(HandDetection {
         source,
         palm: Circle {
@@ -177,6 +207,7 @@ pub(super) fn analyse(
         raw,
         pointing,
         pointed_px,
+        ray_from,
         wrist_dir: wd,
         contour: sh
             .contour
@@ -194,8 +225,18 @@ pub(super) fn analyse(
 /// Fills the hand mask's no-data pixels that the hand surrounds: holes (no-data pixels not
 /// connected to the ROI's border through non-hand pixels) and the one-pixel streaks a
 /// structured-light sensor's shadows leave across a hand (no-data pixels with at least 5 of
-/// their 8 neighbours on the hand), so that neither becomes a notch in the contour.
-fn repair(frame: &Frame, k: &Intrinsics, roi: &Roi, mut mask: Vec<bool>) -> Vec<bool> {
+/// their 8 neighbours on the hand), so that neither becomes a notch in the contour; and the
+/// flying pixels of a thin finger (valid, behind the band: `cut`, given only where the finger's
+/// radius is under 1.5 px) that have the hand on both sides along a row, column or diagonal, so
+/// that a finger one or two pixels wide at 2–3 m is not cut into pieces by pixels that mix it
+/// with the far background (nearer, the same test would close the valleys between fingers).
+fn repair(
+    frame: &Frame,
+    k: &Intrinsics,
+    roi: &Roi,
+    mut mask: Vec<bool>,
+    cut: Option<&[bool]>,
+) -> Vec<bool> {
     let (w, rw, rh) = (k.width as usize, roi.w, roi.h);
     let nodata = |x: usize, y: usize| frame.depth[(roi.y0 + y) * w + roi.x0 + x] == 0;
     for _ in 0..2 {
@@ -203,7 +244,23 @@ fn repair(frame: &Frame, k: &Intrinsics, roi: &Roi, mut mask: Vec<bool>) -> Vec<
         for y in 1..rh.saturating_sub(1) {
             for x in 1..rw.saturating_sub(1) {
                 let i = y * rw + x;
-                if before[i] || !nodata(x, y) {
+                if before[i] {
+                    continue;
+                }
+                // A flying pixel (valid, behind the band, not background) with the hand on
+                // both sides of it: a thin finger's pixel mixed with what lies far behind it.
+                if cut.is_some_and(|c| c[i]) {
+                    let r = rw as isize;
+                    let ii = i as isize;
+                    let both = [(1, -1), (r, -r), (r + 1, -r - 1), (r - 1, -r + 1)]
+                        .iter()
+                        .any(|&(a, b)| before[(ii + a) as usize] && before[(ii + b) as usize]);
+                    if both {
+                        mask[i] = true;
+                    }
+                    continue;
+                }
+                if !nodata(x, y) {
                     continue;
                 }
                 let mut n = 0;
@@ -414,7 +471,10 @@ fn fingertips(
             }
             None => (dx * wd[0] + dy * wd[1]) / d.max(1e-9) >= cos_max,
         };
-        d <= p.arm_circle * pc.r && d >= p.min_tip_radii * pc.r && in_cone
+        d <= p.arm_circle * pc.r
+            && d >= p.min_tip_radii * pc.r
+            && in_cone
+            && !on_band_cut(frame, k, sh, q)
     };
     let hull = convex_hull(local);
     let mut candidates = Vec::new();
@@ -473,6 +533,85 @@ fn fingertips(
         }
     }
     (tips, candidates)
+}
+
+/// The 3D points of the mask's pixels within [`ray::FINGER_AXIS_M`] of `tip` (searched in the
+/// image around the tip's projection).
+fn finger_points(frame: &Frame, k: &Intrinsics, sh: &Shape, tip: [f64; 3]) -> Vec<[f64; 3]> {
+    let roi = sh.roi;
+    let Some([u, v]) = k.project(tip) else {
+        return Vec::new();
+    };
+    let r = (ray::FINGER_AXIS_M * k.fx / tip[2].max(0.1)).ceil() as i64;
+    let (cx, cy) = (
+        u.round() as i64 - roi.x0 as i64,
+        v.round() as i64 - roi.y0 as i64,
+    );
+    let mut out = Vec::new();
+    for y in (cy - r).max(0)..=(cy + r).min(roi.h as i64 - 1) {
+        for x in (cx - r).max(0)..=(cx + r).min(roi.w as i64 - 1) {
+            let j = y as usize * roi.w + x as usize;
+            let (gx, gy) = (x as usize + roi.x0, y as usize + roi.y0);
+            let d = frame.depth[gy * k.width as usize + gx];
+            if sh.mask[j] && d > 0 {
+                out.push(k.deproject(gx as f64, gy as f64, d as f64 / 1000.0));
+            }
+        }
+    }
+    out
+}
+
+/// Depth continuity across a band cut: a surface behind the hand that the band's back limit
+/// cuts goes on beyond the contour within this depth of its last mask pixels, metres (a
+/// silhouette steps to the background by far more, or to no data).
+pub const CUT_CONTINUITY_M: f64 = 0.04;
+
+/// True when the contour at ROI point `q` is the depth band's cut through a surface behind the
+/// hand (the torso, a bench): most of the non-mask pixels within 2 px are left out only by the
+/// band's back limit and continue the mask's depth there. A fingertip is a silhouette: beyond
+/// it lies the background (or, removed by the background model, the face it touches), or no
+/// data. Such corners of a hand merged with the body are where a fist reads as `point`.
+fn on_band_cut(frame: &Frame, k: &Intrinsics, sh: &Shape, q: (i32, i32)) -> bool {
+    let Some(cut) = sh.cut else {
+        return false;
+    };
+    let (roi, w) = (sh.roi, k.width as usize);
+    let at = |x: i32, y: i32| -> Option<(usize, u16)> {
+        if x < 0 || y < 0 || x as usize >= roi.w || y as usize >= roi.h {
+            return None;
+        }
+        let j = y as usize * roi.w + x as usize;
+        Some((
+            j,
+            frame.depth[(roi.y0 + y as usize) * w + roi.x0 + x as usize],
+        ))
+    };
+    let mut inner: Vec<u16> = Vec::new();
+    let mut outer: Vec<(bool, u16)> = Vec::new();
+    for dy in -2..=2 {
+        for dx in -2..=2 {
+            let Some((j, d)) = at(q.0 + dx, q.1 + dy) else {
+                continue;
+            };
+            if sh.mask[j] {
+                if d > 0 {
+                    inner.push(d);
+                }
+            } else {
+                outer.push((cut[j], d));
+            }
+        }
+    }
+    if inner.is_empty() {
+        return false;
+    }
+    inner.sort_unstable();
+    let z = inner[inner.len() / 2] as f64 / 1000.0;
+    let continued = outer
+        .iter()
+        .filter(|&&(c, d)| c && (d as f64 / 1000.0 - z).abs() < CUT_CONTINUITY_M)
+        .count();
+    continued >= 3 && 2 * continued > outer.len()
 }
 
 /// The 3D fingertip: the contour peak moved a finger radius toward the palm (inside the
@@ -560,6 +699,7 @@ mod tests {
                 h: 20,
                 px: &mask,
             }),
+            cut: None,
         };
         let circles = [
             Circle {

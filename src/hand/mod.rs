@@ -139,8 +139,12 @@ pub struct HandDetection {
     pub raw: Option<Gesture>,
     /// The pointing fingertip: the tip farthest from the palm centre.
     pub pointing: Option<Tip>,
-    /// Where the palm → fingertip ray meets the scene, pixels (beyond the paper).
+    /// Where the pointing ray meets the scene, pixels (beyond the paper).
     pub pointed_px: Option<[f64; 2]>,
+    /// The pointing ray's origin, metres: a point on the pointing finger's axis behind its tip
+    /// (the axis fitted to the finger's own pixels), or the palm centre where no axis fits. The
+    /// ray runs from here through the tip.
+    pub ray_from: [f64; 3],
     /// Wrist → palm direction used by the cone filter (image, unit).
     pub wrist_dir: [f64; 2],
     /// For overlays: the contour (pixels) and the hull candidates kept/dropped.

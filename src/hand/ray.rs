@@ -1,17 +1,18 @@
-//! The pointing ray: from the palm centre through the fingertip to the surface it meets.
+//! The pointing ray: along the pointing finger's axis (else from the palm centre) through the
+//! fingertip to the surface it meets.
 
 use crate::frame::{Frame, Intrinsics};
 
-/// Marches the palm → fingertip ray beyond the tip until it meets the depth surface (a pixel
+/// Marches the ray from `from` through the fingertip beyond the tip until it meets the depth surface (a pixel
 /// behind the hand band whose depth the ray reaches); the pixel there.
 pub(super) fn pointed_surface(
     frame: &Frame,
     k: &Intrinsics,
-    palm: [f64; 3],
+    from: [f64; 3],
     tip: [f64; 3],
     behind_hand: f64,
 ) -> Option<[f64; 2]> {
-    let d = [tip[0] - palm[0], tip[1] - palm[1], tip[2] - palm[2]];
+    let d = [tip[0] - from[0], tip[1] - from[1], tip[2] - from[2]];
     let l = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
     if !(l > 1e-4) {
         return None;
@@ -33,4 +34,94 @@ pub(super) fn pointed_surface(
         s += 0.005;
     }
     None
+}
+
+/// Pixels within this 3D distance of the fingertip make the finger's axis, metres: an index
+/// finger is 6–9 cm long, and a fist's curled fingers start 7–9 cm from the extended tip.
+pub const FINGER_AXIS_M: f64 = 0.055;
+
+/// The pointing finger's axis (unit, toward the tip) from the 3D points of the hand's pixels
+/// within [`FINGER_AXIS_M`] of the tip: their principal direction, when they are many enough
+/// (12) and elongated (the principal spread at least 2.5 times the next), and within 40° of the
+/// palm → tip direction. The palm centre lies 2–3 cm beside the index finger's base, so the
+/// palm → tip ray is off the finger's direction by 10–15° (12° median on randomized scenes).
+pub fn finger_axis(points: &[[f64; 3]], tip: [f64; 3], palm: [f64; 3]) -> Option<[f64; 3]> {
+    let near: Vec<nalgebra::Vector3<f64>> = points
+        .iter()
+        .map(|p| nalgebra::Vector3::from(*p))
+        .filter(|p| (p - nalgebra::Vector3::from(tip)).norm() <= FINGER_AXIS_M)
+        .collect();
+    if near.len() < 12 {
+        return None;
+    }
+    let c = near.iter().sum::<nalgebra::Vector3<f64>>() / near.len() as f64;
+    let cov = near
+        .iter()
+        .map(|p| (p - c) * (p - c).transpose())
+        .sum::<nalgebra::Matrix3<f64>>()
+        / near.len() as f64;
+    let e = cov.symmetric_eigen();
+    let mut order = [0usize, 1, 2];
+    order.sort_by(|&a, &b| e.eigenvalues[b].total_cmp(&e.eigenvalues[a]));
+    let (l1, l2) = (e.eigenvalues[order[0]], e.eigenvalues[order[1]]);
+    if !(l1 > 0.0) || l1 < 2.5 * l2.max(0.0) {
+        return None;
+    }
+    let mut a = e.eigenvectors.column(order[0]).into_owned();
+    let to_tip = nalgebra::Vector3::from(tip) - nalgebra::Vector3::from(palm);
+    if a.dot(&to_tip) < 0.0 {
+        a = -a;
+    }
+    let cos = a.dot(&to_tip) / to_tip.norm().max(1e-9);
+    (cos >= 40f64.to_radians().cos() && a.iter().all(|v| v.is_finite())).then(|| [a[0], a[1], a[2]])
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Points on a finger (a 16 mm thick rod, 9 cm long, along a known direction, with 3 mm of
+    /// noise) beside a palm centre 2.5 cm off the finger's line: the axis is the rod's to within
+    /// 5° (about 2° of standard error from ~120 points on the 5.5 cm nearest the tip), where the palm → tip direction is 13° off; a round blob (a fist) gives no axis.
+    #[test]
+    fn the_finger_axis_follows_the_finger_not_the_palm() {
+        let mut rng = crate::rng::Rng::new(&[7]);
+        let dir = nalgebra::Vector3::new(0.3, -0.5, 0.8).normalize();
+        let side = dir.cross(&nalgebra::Vector3::z()).normalize();
+        let up = dir.cross(&side);
+        let tip = nalgebra::Vector3::new(0.1, 0.05, 1.2);
+        let mut pts = Vec::new();
+        for _ in 0..200 {
+            let t = rng.uniform() * 0.09;
+            let a = rng.uniform() * std::f64::consts::TAU;
+            let n = nalgebra::Vector3::new(rng.normal(), rng.normal(), rng.normal()) * 0.003;
+            let p = tip - dir * t + (side * a.cos() + up * a.sin()) * 0.008 + n;
+            pts.push([p.x, p.y, p.z]);
+        }
+        let palm = tip - dir * 0.11 + side * 0.025;
+        let palm = [palm.x, palm.y, palm.z];
+        let t = [tip.x, tip.y, tip.z];
+        let a = finger_axis(&pts, t, palm).expect("a rod has an axis");
+        let angle = |v: nalgebra::Vector3<f64>| {
+            v.normalize().dot(&dir).clamp(-1.0, 1.0).acos().to_degrees()
+        };
+        let got = angle(nalgebra::Vector3::from(a));
+        let from_palm = angle(tip - nalgebra::Vector3::from(palm));
+        assert!(got < 5.0, "axis {got:.1}° off the finger");
+        assert!(
+            from_palm > 10.0,
+            "the palm ray is only {from_palm:.1}° off: the test measures nothing"
+        );
+        // A fist: points on a 4 cm ball around the tip.
+        let ball: Vec<[f64; 3]> = (0..200)
+            .map(|_| {
+                let v = nalgebra::Vector3::new(rng.normal(), rng.normal(), rng.normal())
+                    .normalize()
+                    * 0.04;
+                [t[0] + v.x, t[1] + v.y, t[2] + v.z]
+            })
+            .collect();
+        assert_eq!(finger_axis(&ball, t, palm), None, "a ball has no axis");
+        assert_eq!(finger_axis(&pts[..8], t, palm), None, "too few points");
+    }
 }

@@ -62,20 +62,29 @@ pub(super) fn detect_at_joint(
         h: ((hv + half).min(h - 1) - (hv - half).max(0) + 1) as usize,
     };
     let back = p.band_back(bg.is_some());
+    let fg = |i: usize, d: u16| in_front(d, bg, i);
     let band = |i: usize, d: u16| {
-        in_front(d, bg, i) && {
+        fg(i, d) && {
             let z = d as f64 / 1000.0;
             z >= zh - p.band_front_m && z <= zh + back
         }
     };
     let mask = band_component(frame, k, &roi, band, (hu as usize, hv as usize), r as usize)?;
+    // What only the band's back limit leaves out: a surface behind the hand that the band cuts.
+    let cut: Vec<bool> = (0..roi.w * roi.h)
+        .map(|j| {
+            let i = (roi.y0 + j / roi.w) * w as usize + roi.x0 + j % roi.w;
+            let d = frame.depth[i];
+            fg(i, d) && d as f64 / 1000.0 > zh + back
+        })
+        .collect();
     analyse(
         frame,
         k,
         p,
         side,
         &roi,
-        mask,
+        (mask, Some(&cut)),
         wrist,
         Some((hp, PALM_NEAR_JOINT_M * k.fx / zh)),
     )
@@ -85,8 +94,8 @@ pub(super) fn detect_at_joint(
 /// joint jitters by 1–4 cm and sits between the palm centre and the knuckles).
 pub const PALM_NEAR_JOINT_M: f64 = 0.08;
 
-/// The 4-connected component of `band` pixels in the ROI nearest to `near` (within `search` px),
-/// bridging gaps of up to [`MAX_GAP_PX`] no-data pixels.
+/// The 8-connected component of `band` pixels in the ROI nearest to `near` (within `search` px),
+/// bridging gaps of up to [`MAX_GAP_PX`] no-data pixels along rows and columns.
 pub(super) fn band_component(
     frame: &Frame,
     k: &Intrinsics,
@@ -137,12 +146,12 @@ pub(super) fn band_component(
                 }
                 let (xx, yy) = (xx as usize, yy as usize);
                 if inb(xx, yy) {
+                    // The gap joins the mask even where its far side was reached another way.
+                    for g in 1..jump {
+                        let (gx, gy) = ((x as i64 + dx * g) as usize, (y as i64 + dy * g) as usize);
+                        mask[gy * roi.w + gx] = true;
+                    }
                     if !mask[yy * roi.w + xx] {
-                        for g in 1..jump {
-                            let (gx, gy) =
-                                ((x as i64 + dx * g) as usize, (y as i64 + dy * g) as usize);
-                            mask[gy * roi.w + gx] = true;
-                        }
                         mask[yy * roi.w + xx] = true;
                         stack.push((xx, yy));
                     }
@@ -151,6 +160,20 @@ pub(super) fn band_component(
                 if !nodata(xx, yy) {
                     break;
                 }
+            }
+        }
+        // Diagonal steps: a finger one or two pixels wide at 2–3 m, crossing the pixel grid
+        // obliquely, is a diagonal chain, and flying pixels in its silhouette break its
+        // 4-connected steps.
+        for (dx, dy) in [(-1i64, -1i64), (1, -1), (-1, 1), (1, 1)] {
+            let (xx, yy) = (x as i64 + dx, y as i64 + dy);
+            if xx < 0 || yy < 0 || xx as usize >= roi.w || yy as usize >= roi.h {
+                continue;
+            }
+            let (xx, yy) = (xx as usize, yy as usize);
+            if !mask[yy * roi.w + xx] && inb(xx, yy) {
+                mask[yy * roi.w + xx] = true;
+                stack.push((xx, yy));
             }
         }
     }

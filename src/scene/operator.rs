@@ -109,7 +109,7 @@ const BASE_S: [f64; 5] = [0.034, 0.027, 0.009, -0.009, -0.026];
 const PALM_SEMI: [f64; 3] = [0.050, 0.042, 0.014];
 
 /// The largest angle between the forearm and the hand that the arm's pose accepts before it
-/// tries the elbow back and out, degrees (a wrist flexes by 80–90°).
+/// turns the elbow about the shoulder–wrist line, degrees (a wrist flexes by 80–90°).
 pub const MAX_WRIST_BEND_DEG: f64 = 90.0;
 
 /// Builds the hand's shapes (palm ellipsoid, one capsule per phalanx).
@@ -389,6 +389,39 @@ fn two_bone(s: DVec3, w: DVec3, l1: f64, l2: f64, pole: DVec3) -> (DVec3, DVec3,
     (s + u * a + v * h, w2, (d0 - d).max(0.0))
 }
 
+/// The arm whose elbow is nearest the preferred `pole` on the circle the elbow can take about the
+/// shoulder–wrist line, among those that bend the wrist by at most [`MAX_WRIST_BEND_DEG`] and
+/// keep the elbow no nearer the camera (at `cam`) than the wrist; where none does (a hand
+/// pointing back at the body), the preferred pole's arm. A plain two-bone arm with a fixed pole
+/// bends a raised hand pointing down, or a hand pointing across the body, by up to 150°, which
+/// no wrist does; an elbow turned toward the camera would stand in front of the hand.
+fn plausible_arm(
+    (sh, wrist, cam): (DVec3, DVec3, DVec3),
+    (upper, fore): (f64, f64),
+    pole: DVec3,
+    bend: impl Fn((DVec3, DVec3, f64)) -> f64,
+) -> (DVec3, DVec3, f64) {
+    let first = two_bone(sh, wrist, upper, fore, pole);
+    if bend(first) <= MAX_WRIST_BEND_DEG.to_radians() {
+        return first;
+    }
+    let behind = |arm: &(DVec3, DVec3, f64)| (arm.0 - cam).length() >= (arm.1 - cam).length();
+    let u = (wrist - sh).normalize_or(DVec3::NEG_Z);
+    let v0 = (pole - u * u.dot(pole)).normalize_or(u.any_orthonormal_vector());
+    let v1 = u.cross(v0);
+    // The elbow turned by ±5°, ±10°, … from the preferred pole.
+    for step in 1..=36 {
+        for sign in [1.0, -1.0] {
+            let a = (sign * step as f64 * 5.0).to_radians();
+            let arm = two_bone(sh, wrist, upper, fore, v0 * a.cos() + v1 * a.sin());
+            if bend(arm) <= MAX_WRIST_BEND_DEG.to_radians() && behind(&arm) {
+                return arm;
+            }
+        }
+    }
+    first
+}
+
 /// Poses the operator at time `t` (seconds). `cam` is the camera position (world), used to turn
 /// the palms toward it. Call [`validate`] first; here key errors fall back to a lowered hand.
 pub fn pose(cfg: &OperatorConfig, t: f64, cam: DVec3) -> OperatorPose {
@@ -494,19 +527,7 @@ pub fn pose(cfg: &OperatorConfig, t: f64, cam: DVec3) -> OperatorPose {
                 .clamp(-1.0, 1.0)
                 .acos()
         };
-        let mut arm = two_bone(sh, wrist, upper, fore, pole);
-        // A raised hand pointing down (at a bench, from above) with the hanging arm's elbow
-        // below it would bend the wrist by more than the 80–90° a wrist flexes: its elbow goes
-        // back and out instead where that bends the wrist less. (The two-bone arm does not
-        // otherwise limit the wrist: see the randomizer's wrist test.)
-        let bent = bend(arm);
-        if bent > MAX_WRIST_BEND_DEG.to_radians() {
-            let back = -b.fwd + b.right * side_sign * 0.5 - b.up * 0.3;
-            let other = two_bone(sh, wrist, upper, fore, back);
-            if bend(other) < bent {
-                arm = other;
-            }
-        }
+        let arm = plausible_arm((sh, wrist, cam), (upper, fore), pole, bend);
         let (elbow, wrist2, short) = arm;
         shortfall = shortfall.max(short);
         palm += wrist2 - wrist;

@@ -18,7 +18,8 @@
 //!   focal length and ±8 px principal point (unit-to-unit spread of factory calibrations), or a
 //!   Kinect v1's 640×480, f = 525 px with the structured-light model.
 //! - **Pointing style**: touching the face with the finger at 20–90° to it, or hovering
-//!   2–40 cm away with the hand above the navel (the pointing ray). A touch whose hand would be
+//!   2–40 cm away with the hand above the navel (the pointing ray); "above" means by at least
+//!   [`NAVEL_MARGIN_M`], as the gate's hand joint jitters. A touch whose hand would be
 //!   below the navel becomes a hover from above (what an operator does when the gate pauses)
 //!   one time in four; otherwise the draw is redrawn. Half the draws are touches, and these take
 //!   the upper part of the ranges (bench 0.95–1.10 m, carton height 20–35 cm, stature
@@ -35,8 +36,9 @@
 //!
 //! A draw is rejected (and the seed's next draw taken) where the operator could not do the
 //! teach-in: a target out of reach, a target or the pointing fingertip hidden from the camera,
-//! or a joint the safety gate reads leaving the image (the gate, failing closed, would hold the
-//! teach-in paused; an operator is told to stand in view).
+//! a joint the safety gate reads leaving the image, or the navel hidden behind the bench (the
+//! gate, failing closed, would hold the teach-in paused; an operator is told to stand where the
+//! camera sees the waist).
 
 use super::config::{
     CameraConfig, HandKey, Keyframe, Material, NoiseConfig, ObjectConfig, OperatorConfig,
@@ -174,6 +176,12 @@ fn facing(f: &FaceW, cam: DVec3) -> f64 {
     f.n.dot((cam - centre(f)).normalize())
 }
 
+/// How far above the navel a pointing palm is held, metres. The gate compares the skeleton's
+/// hand joint with its navel joint, both jittering by centimetres (σ up to 4 cm for a hand), and
+/// pauses 3 cm below the navel: an operator who knows the gate keeps the hand a hand's width
+/// above it, else the teach-in pauses at random mid-pointing (5–6 cm did, in 1 of 6 seeds).
+pub const NAVEL_MARGIN_M: f64 = 0.10;
+
 /// The hand key that points at `target` on a face with normal `n` (world), in `style`, from a
 /// shoulder at `shoulder`; the hand must stay above `navel_z`. `None` when no such pose exists.
 #[allow(clippy::too_many_arguments)]
@@ -206,7 +214,7 @@ fn pointing_key(
         let t = (away - n * away.dot(n)).normalize_or(n.any_orthonormal_vector());
         let dir = (-n * beta.sin() + t * beta.cos()).normalize();
         let palm = target - dir * (palm_back + finger_radius);
-        if palm.z > navel_z + 0.05 && (palm - shoulder).length() < 0.75 {
+        if palm.z > navel_z + NAVEL_MARGIN_M && (palm - shoulder).length() < 0.75 {
             return Some((key(dir, finger_radius), PointingStyle::Touch));
         }
         if !touch_may_hover {
@@ -218,7 +226,7 @@ fn pointing_key(
     let mut dir = ((target - shoulder).normalize() * 0.5 - n * 0.5).normalize();
     for _ in 0..8 {
         let palm = target - dir * (standoff + palm_back);
-        if palm.z > navel_z + 0.06 && (palm - shoulder).length() < 0.7 {
+        if palm.z > navel_z + NAVEL_MARGIN_M && (palm - shoulder).length() < 0.7 {
             return Some((key(dir, standoff), PointingStyle::Hover));
         }
         // Come more from above (and nearer the shoulder).
@@ -624,6 +632,8 @@ fn try_generate(seed: u64, attempt: u64) -> Option<RandomScene> {
     }
     // A person points where the camera sees the fingertip, at faces the camera sees: the
     // fingertip visible in the middle of each hold, each target visible at the start.
+    // The same for the navel: behind a high bench the tracker only infers it, and the gate,
+    // failing closed, pauses (an operator is told to stand where the camera sees the waist).
     let mut scene = scene;
     let side = if left_handed { "left" } else { "right" };
     for h in &holds {
@@ -633,6 +643,21 @@ fn try_generate(seed: u64, attempt: u64) -> Option<RandomScene> {
             .hands
             .iter()
             .any(|th| th.side == side && th.tip_visible)
+        {
+            return None;
+        }
+        let navel = rf.frame.bodies.first()?.joints.get("SpineMid")?.p;
+        let [u, v] = scene.intrinsics.project(navel)?;
+        let (w, hh) = (
+            scene.intrinsics.width as f64,
+            scene.intrinsics.height as f64,
+        );
+        if u < 0.0 || v < 0.0 || u >= w || v >= hh {
+            return None;
+        }
+        let i = v as usize * w as usize + u as usize;
+        if matches!(rf.kinds[i], super::render::HitKind::Object(_))
+            && (rf.clean_m[i] as f64) < navel[2] - 0.05
         {
             return None;
         }
@@ -675,11 +700,12 @@ mod tests {
     use super::*;
 
     /// How far the operator's wrists bend (the angle between the forearm and the hand's
-    /// direction), over 20 seeds at 0.1 s steps. A wrist flexes by 80–90°; the two-bone arm does
-    /// not limit it, so some poses bend further. A hand pointing down from above took the
-    /// hanging arm's elbow below it and bent by up to 180°; now its elbow goes back and out
-    /// where that bends less. This measures what is left (16 % of poses beyond 90°, the worst
-    /// 154° when written) and fails if the renderer's arms get worse.
+    /// direction), over 20 seeds at 0.1 s steps. A wrist flexes by 80–90°. With a fixed elbow
+    /// pole, 16 % of poses bent a wrist beyond 90° and the worst by 154°; the arm now turns its
+    /// elbow about the shoulder–wrist line until the wrist bends by at most 90°, keeping the
+    /// elbow no nearer the camera than the wrist. What is left are hands that point back at the
+    /// body, where no such elbow exists (3.7 % of poses beyond 90°, the worst 121° when
+    /// written); the test fails if the renderer's arms get worse.
     #[test]
     fn wrist_bends_stay_within_their_measured_bounds() {
         let mut worst: f64 = 0.0;
@@ -704,7 +730,7 @@ mod tests {
                     over += (a > 90.0) as usize;
                     all += 1;
                     assert!(
-                        a <= 160.0,
+                        a <= 125.0,
                         "seed {seed} at {:.1} s: the {} wrist bends by {a:.0}°",
                         i as f64 * 0.1,
                         hp.side.name()
@@ -714,7 +740,7 @@ mod tests {
         }
         let share = over as f64 / all.max(1) as f64;
         assert!(
-            share < 0.20,
+            share < 0.06,
             "{over} of {all} poses bend a wrist beyond 90°"
         );
         assert!(

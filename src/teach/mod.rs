@@ -333,21 +333,21 @@ impl StateMachine {
             self.event(t, "resumed", serde_json::json!({"mode": self.mode}));
         }
         let g = self.deb.push(hand.and_then(|h| h.raw));
+        if g != self.last && g == Some(Gesture::Point) {
+            // A new pointing: its tips alone pick the seed, from the frame that publishes it on.
+            self.tips.clear();
+        }
         if let Some(h) = hand {
             if g == Some(Gesture::Point) && h.raw == Some(Gesture::Point) {
                 if let Some(tip) = h.pointing {
                     if self.tips.len() == TIP_HISTORY {
                         self.tips.pop_front();
                     }
-                    self.tips.push_back((tip.px, tip.p, h.palm_p));
+                    self.tips.push_back((tip.px, tip.p, h.ray_from));
                 }
             }
         }
         if g != self.last {
-            if g == Some(Gesture::Point) {
-                // A new pointing: its tips alone pick the seed.
-                self.tips.clear();
-            }
             self.event(t, "gesture", serde_json::json!({"gesture": g}));
             let prev = self.last;
             self.last = g;
@@ -420,6 +420,12 @@ impl StateMachine {
                         tip_p,
                         ray_from,
                     });
+                } else {
+                    self.event(
+                        t,
+                        "confirm_ignored",
+                        serde_json::json!({"reason": "no frame of the pointing showed a fingertip: point again"}),
+                    );
                 }
             }
             Some(Gesture::Rock) if self.mode == Mode::TeachPoints && !self.menu_open => {

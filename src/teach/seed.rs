@@ -1,5 +1,5 @@
-//! Where a confirmed pointing's plane grows from: the fingertip's pixel when the finger is at
-//! the surface, else the surface pixel the pointing ray meets, then snapped to the most planar
+//! Where a confirmed pointing's plane grows from: where the pointing ray meets the surface near
+//! the tip, else the surface nearest the fingertip, then snapped to the most planar
 //! seed patch nearby, so a seed near a face's edge does not straddle two faces.
 
 use crate::frame::Intrinsics;
@@ -27,9 +27,9 @@ fn surface_at(nf: &NormalFrame, u: f64, v: f64) -> f64 {
 }
 
 /// Marches the ray from `tip` along unit `dir` (camera frame, metres) over the background
-/// surface of `nf` until it reaches it; the pixel there. The surface must be at least 1 cm
-/// beyond the tip (not the finger's own background pixel).
-pub fn ray_to_surface(nf: &NormalFrame, tip: [f64; 3], dir: [f64; 3]) -> Option<[f64; 2]> {
+/// surface of `nf` until it reaches it; the pixel there and the distance along the ray. The
+/// march starts 1 cm beyond the tip (past the finger's own background pixel).
+pub fn ray_to_surface(nf: &NormalFrame, tip: [f64; 3], dir: [f64; 3]) -> Option<([f64; 2], f64)> {
     let k: &Intrinsics = &nf.k;
     let mut s = 0.01;
     while s < 1.5 {
@@ -44,7 +44,7 @@ pub fn ray_to_surface(nf: &NormalFrame, tip: [f64; 3], dir: [f64; 3]) -> Option<
         }
         let z = surface_at(nf, u, v);
         if z > 0.0 && q[2] >= z - 0.005 {
-            return Some([u, v]);
+            return Some(([u, v], s));
         }
         s += 0.004;
     }
@@ -78,32 +78,48 @@ pub fn nearest_surface(nf: &NormalFrame, p: [f64; 3], radius_m: f64) -> Option<(
     best
 }
 
-/// The seed pixel of a confirmed pointing: the surface pixel nearest the fingertip in 3D when
-/// one lies within [`TOUCH_M`] of it (the finger touches, or nearly); otherwise where the
-/// pointing ray (from `ray_from` through the tip) meets the surface; the fingertip's own pixel
-/// when neither exists.
+/// With a surface within [`TOUCH_M`] of the tip, the pointing ray's hit is taken only when it
+/// is at most this much farther from the tip than that surface, metres: farther, the ray has
+/// passed the face the finger rests on (a finger lying along a face at a grazing angle, or
+/// pixels the hand has hidden since the start) and met another; the built-in scenes' second
+/// touches do that.
+pub const RAY_SLACK_M: f64 = 0.03;
+
+/// The seed pixel of a confirmed pointing: where the pointing ray (from `ray_from`, on the
+/// finger's axis or the palm, through the tip) meets the surface, when no surface lies within
+/// [`TOUCH_M`] of the tip or the hit is at most [`RAY_SLACK_M`] farther than the nearest one;
+/// else the surface pixel nearest the fingertip in 3D; the fingertip's own pixel when there is
+/// neither. The seed is labelled a fingertip seed within [`TOUCH_M`] of the tip. Near a face's
+/// edge, a finger a few centimetres off is about as near the other face, while its direction
+/// names the face it points at.
 pub fn choose(
     nf: &NormalFrame,
     tip_px: [f64; 2],
     tip_p: [f64; 3],
     ray_from: [f64; 3],
 ) -> ([f64; 2], SeedFrom) {
-    if let Some((px, _)) = nearest_surface(nf, tip_p, TOUCH_M) {
-        return (px, SeedFrom::Fingertip);
-    }
+    let nearest = nearest_surface(nf, tip_p, TOUCH_M);
     let d = [
         tip_p[0] - ray_from[0],
         tip_p[1] - ray_from[1],
         tip_p[2] - ray_from[2],
     ];
     let l = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
-    if l > 1e-4 {
-        let dir = [d[0] / l, d[1] / l, d[2] / l];
-        if let Some(px) = ray_to_surface(nf, tip_p, dir) {
-            return (px, SeedFrom::PointingRay);
+    let ray = (l > 1e-4)
+        .then(|| ray_to_surface(nf, tip_p, [d[0] / l, d[1] / l, d[2] / l]))
+        .flatten();
+    match (ray, nearest) {
+        (Some((px, s)), near) if near.is_none_or(|(_, dn)| s <= dn + RAY_SLACK_M) => {
+            let from = if s <= TOUCH_M {
+                SeedFrom::Fingertip
+            } else {
+                SeedFrom::PointingRay
+            };
+            (px, from)
         }
+        (_, Some((px, _))) => (px, SeedFrom::Fingertip),
+        _ => (tip_px, SeedFrom::Fingertip),
     }
-    (tip_px, SeedFrom::Fingertip)
 }
 
 /// The valid pixel within `radius` of `(u, v)` whose `patch`×`patch` neighbourhood has the most
