@@ -98,19 +98,23 @@ pub(super) fn analyse(
     if mask.iter().filter(|&&m| m).count() < 30 {
         return None;
     }
-    // A flying pixel cuts a finger only where it is a few pixels wide: its radius under 1.5 px (beyond about 2 m for a Kinect v2).
-    let thin = {
+    // A flying pixel cuts a finger only where it is a few pixels wide: its radius under 1.5 px
+    // (beyond about 2 m for a Kinect v2), at the mask's median depth.
+    let thin = |_: &&[bool]| {
         let w = k.width as usize;
         let mut zs: Vec<u16> = (0..roi.w * roi.h)
             .filter(|&j| mask[j])
             .map(|j| frame.depth[(roi.y0 + j / roi.w) * w + roi.x0 + j % roi.w])
             .filter(|&d| d > 0)
             .collect();
-        zs.sort_unstable();
-        zs.get(zs.len() / 2)
-            .is_some_and(|&z| p.finger_radius_m * k.fx / (z as f64 / 1000.0) < 1.5)
+        let mid = zs.len() / 2;
+        !zs.is_empty() && {
+            let z = *zs.select_nth_unstable(mid).1;
+            p.finger_radius_m * k.fx / (z as f64 / 1000.0) < 1.5
+        }
     };
-    let mask = repair(frame, k, roi, mask, cut.filter(|_| thin));
+    let cut_thin = cut.filter(thin);
+    let mask = repair(frame, k, roi, mask, cut_thin);
     let contour = outer_contour(&Mask {
         w: roi.w,
         h: roi.h,
@@ -586,8 +590,9 @@ fn on_band_cut(frame: &Frame, k: &Intrinsics, sh: &Shape, q: (i32, i32)) -> bool
             frame.depth[(roi.y0 + y as usize) * w + roi.x0 + x as usize],
         ))
     };
-    let mut inner: Vec<u16> = Vec::new();
-    let mut outer: Vec<(bool, u16)> = Vec::new();
+    // At most the 25 pixels of the 5 × 5 window: no allocation per candidate.
+    let (mut inner, mut ni) = ([0u16; 25], 0usize);
+    let (mut outer, mut no) = ([(false, 0u16); 25], 0usize);
     for dy in -2..=2 {
         for dx in -2..=2 {
             let Some((j, d)) = at(q.0 + dx, q.1 + dy) else {
@@ -595,23 +600,24 @@ fn on_band_cut(frame: &Frame, k: &Intrinsics, sh: &Shape, q: (i32, i32)) -> bool
             };
             if sh.mask[j] {
                 if d > 0 {
-                    inner.push(d);
+                    inner[ni] = d;
+                    ni += 1;
                 }
             } else {
-                outer.push((cut[j], d));
+                outer[no] = (cut[j], d);
+                no += 1;
             }
         }
     }
-    if inner.is_empty() {
+    if ni == 0 {
         return false;
     }
-    inner.sort_unstable();
-    let z = inner[inner.len() / 2] as f64 / 1000.0;
-    let continued = outer
+    let z = *inner[..ni].select_nth_unstable(ni / 2).1 as f64 / 1000.0;
+    let continued = outer[..no]
         .iter()
         .filter(|&&(c, d)| c && (d as f64 / 1000.0 - z).abs() < CUT_CONTINUITY_M)
         .count();
-    continued >= 3 && 2 * continued > outer.len()
+    continued >= 3 && 2 * continued > no
 }
 
 /// The 3D fingertip: the contour peak moved a finger radius toward the palm (inside the
