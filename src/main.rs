@@ -100,9 +100,10 @@ enum Cmd {
         view: bool,
         /// A seam: each face confirmed after the second adds an edge with the face before it
         /// (chain) or with the first face (reference: a tray's floor, a lid); `pistol` ends it,
-        /// and it closes itself when its last edge meets its first.
-        #[arg(long, value_enum, default_value = "chain")]
-        seam: pointpath::seam::SeamMode,
+        /// and it closes itself when its last edge meets its first. Default: the scene's own
+        /// mode (`seam` in its file), else chain.
+        #[arg(long, value_enum)]
+        seam: Option<pointpath::seam::SeamMode>,
         /// Blend radius at a seam's corners, mm (URScript r, KRL C_DIS, RAPID zone).
         #[arg(long, default_value_t = 5.0)]
         blend_mm: f64,
@@ -351,6 +352,11 @@ enum EvalCmd {
         backend: Backend,
         #[arg(long)]
         json: Option<PathBuf>,
+        /// Teach each attempt end to end through the scene's operator timeline (gestures, gate,
+        /// pointing ray) instead of from seeds inside the true faces; default scenes: those
+        /// with an operator.
+        #[arg(long)]
+        pointing: bool,
     },
     /// The paper's Table 1: corner-point errors over repeated attempts on the material scenes.
     Corners {
@@ -697,14 +703,16 @@ fn run() -> Result<Option<CliError>, CliError> {
                     sensors,
                     backend,
                     json,
+                    pointing,
                 },
         } => print!(
             "{}",
             cli::eval_seams(
                 attempts,
-                &cli::seam_variants(&scenes, &materials, &sensors),
+                &cli::seam_variants(&scenes, &materials, &sensors, pointing),
                 backend,
                 json.as_deref(),
+                pointing,
                 tty
             )?
         ),

@@ -1,6 +1,7 @@
 //! Seams of several edges: the tray's closed seam within the bounds over independent
-//! noise, undo and a pause in the middle of a seam through the teach loop, and golden files for
-//! the four program formats with blends.
+//! noise, undo and a pause in the middle of a seam through the teach loop, every seam scene
+//! taught end to end by the operator's pointing, and golden files for the four program formats
+//! with blends.
 
 mod common;
 use common::golden;
@@ -118,7 +119,7 @@ fn the_l_bracket_seam_mixes_convex_and_concave_edges_within_the_aluminium_bounds
 
 #[test]
 fn confirming_the_lid_again_near_a_far_edge_teaches_an_outline_and_closes_the_lid() {
-    // Through the teach loop: lid, front, right, then the lid near its back and its left edge.
+    // Through the teach loop: lid, right, the lid near its back and its left edge, then front.
     let mut scene = pointpath::scene::Scene::builtin("box_lid").unwrap();
     let seeds = teach_seeds(&mut scene);
     let truth = scene.true_seam().unwrap();
@@ -138,9 +139,9 @@ fn confirming_the_lid_again_near_a_far_edge_teaches_an_outline_and_closes_the_li
         kinds,
         [
             EdgeKind::Intersection,
-            EdgeKind::Intersection,
             EdgeKind::Outline,
-            EdgeKind::Outline
+            EdgeKind::Outline,
+            EdgeKind::Intersection
         ]
     );
     assert!(seam.closed, "{:?}", seam.warnings);
@@ -329,5 +330,122 @@ fn seam_programs_with_blends_match_their_golden_files() {
         (Format::Json, "json"),
     ] {
         golden(&format!("seam.{ext}"), &write(f, &p, &seam));
+    }
+}
+
+/// The scene `spec` taught end to end through its operator timeline (gestures, safety gate,
+/// pointing ray; the scene's seam mode) with noise seed `seed`, scored against its true seam.
+fn teach_by_pointing(
+    spec: &str,
+    seed: u64,
+) -> (
+    pointpath::teach::run::TeachResult,
+    pointpath::eval::seams::SeamScore,
+) {
+    let mut scene = pointpath::scene::record::open(spec).unwrap();
+    scene.set_seed(seed);
+    let truth = scene.true_seam().unwrap();
+    let o = TeachOptions {
+        seam_mode: scene.cfg.seam.unwrap(),
+        ..TeachOptions::default()
+    };
+    let mut src = SceneSource::new(&mut scene);
+    let (r, stopped) = pointpath::teach::run::run_source(
+        &mut src,
+        o,
+        false,
+        None,
+        &indicatif::ProgressBar::hidden(),
+        None,
+    )
+    .unwrap();
+    assert!(stopped.is_none(), "{stopped:?}");
+    let seam = r.seam.as_ref().unwrap_or_else(|| {
+        let errs: Vec<String> = r
+            .events
+            .iter()
+            .filter(|e| e.kind == "error" || e.kind == "plane_saved")
+            .map(|e| format!("{} {}", e.kind, e.detail))
+            .collect();
+        panic!("{spec}: no seam ({} faces): {errs:#?}", r.planes.len())
+    });
+    let sc = pointpath::eval::seams::score(seam, &truth.points(), truth.closed).unwrap();
+    (r, sc)
+}
+
+fn mean_3s(v: &[f64]) -> (f64, f64) {
+    let n = v.len() as f64;
+    let m = v.iter().sum::<f64>() / n;
+    let sd = (v.iter().map(|e| (e - m).powi(2)).sum::<f64>() / (n - 1.0)).sqrt();
+    (m, m + 3.0 * sd)
+}
+
+#[test]
+fn the_tray_is_taught_by_pointing_and_the_walk_round_it_pauses_without_losing_corners() {
+    // The operator confirms the floor and two walls, lowers both hands (the gate pauses) and
+    // walks round the tray, then confirms the last two walls: the seam closes. Bounds: the
+    // issue's cardboard-tray targets (corner mean 2 mm, mean + 3σ over the corners 5 mm,
+    // Hausdorff 3 mm, closed); `eval seams --pointing --attempts 10` measures far less
+    // (README).
+    let (r, sc) = teach_by_pointing("tray", 1000);
+    assert!(sc.closed, "closed");
+    let (m, m3) = mean_3s(&sc.corner_errors_mm);
+    assert!(m <= 2.0 && m3 <= 5.0, "{:?}", sc.corner_errors_mm);
+    assert!(
+        sc.hausdorff_mm <= 3.0,
+        "Hausdorff {:.2} mm",
+        sc.hausdorff_mm
+    );
+    // The pause came between the third and the fourth face, and the faces before it stayed.
+    let kinds: Vec<&str> = r
+        .events
+        .iter()
+        .filter(|e| matches!(e.kind.as_str(), "plane_saved" | "paused" | "resumed"))
+        .map(|e| e.kind.as_str())
+        .collect();
+    let third = kinds
+        .iter()
+        .enumerate()
+        .filter(|(_, k)| **k == "plane_saved")
+        .nth(2)
+        .unwrap()
+        .0;
+    assert_eq!(
+        &kinds[third + 1..third + 4],
+        ["paused", "resumed", "plane_saved"],
+        "{kinds:?}"
+    );
+    assert_eq!(r.planes.len(), 5);
+}
+
+#[test]
+fn the_box_lid_is_taught_by_pointing_in_cardboard_and_raw_aluminium() {
+    // Lid, right face, the lid near its back and its left edge (two outlines), front face:
+    // closed. Bounds: the box-lid targets (intersection corners as for the tray,
+    // outline edges within 4 mm Hausdorff), with raw aluminium to the aluminium bounds
+    // (corner mean 3 mm, mean + 3σ 8 mm).
+    for (spec, mean_max, m3_max) in [("box_lid", 2.0, 5.0), ("box_lid/aluminium_raw", 3.0, 8.0)] {
+        let (_, sc) = teach_by_pointing(spec, 1000);
+        assert!(sc.closed, "{spec}: closed");
+        let (m, m3) = mean_3s(&sc.corner_errors_mm);
+        assert!(
+            m <= mean_max && m3 <= m3_max,
+            "{spec}: {:?}",
+            sc.corner_errors_mm
+        );
+        let o = sc.outline_hausdorff_mm.expect("outline edges");
+        assert!(o <= 4.0, "{spec}: outline Hausdorff {o:.2} mm");
+    }
+}
+
+#[test]
+fn the_l_bracket_and_the_aluminium_tray_are_taught_by_pointing_within_the_aluminium_bounds() {
+    // The aluminium targets: corner mean 3 mm and mean + 3σ 8 mm (here over the
+    // corners of one teach-in). The bracket's seam is open, the tray's closed.
+    for (spec, closes) in [("l_bracket", false), ("tray_aluminium", true)] {
+        let (_, sc) = teach_by_pointing(spec, 1000);
+        assert_eq!(sc.closed, closes, "{spec}");
+        let (m, m3) = mean_3s(&sc.corner_errors_mm);
+        assert!(m <= 3.0 && m3 <= 8.0, "{spec}: {:?}", sc.corner_errors_mm);
     }
 }

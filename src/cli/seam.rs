@@ -13,10 +13,20 @@ pub const SEAM_SCENES: [&str; 5] = [
     "l_bracket",
 ];
 
+/// The seam scenes with an operator timeline, taught end to end by `eval seams --pointing`
+/// (box_corner has no operator).
+pub const POINTING_SEAM_SCENES: [&str; 4] = ["tray", "tray_aluminium", "box_lid", "l_bracket"];
+
 /// The scene specs (`NAME[/MATERIAL][@SENSOR]`, see [`crate::eval::seams::scene_variant`]) for
 /// `eval seams`: each scene (default: every seam scene) in each material and under each sensor
-/// model named (none named: the scene's own); `all` names every preset or model.
-pub fn variants(scenes: &[String], materials: &[String], sensors: &[String]) -> Vec<String> {
+/// model named (none named: the scene's own); `all` names every preset or model. With
+/// `pointing`, the default scenes are those with an operator.
+pub fn variants(
+    scenes: &[String],
+    materials: &[String],
+    sensors: &[String],
+    pointing: bool,
+) -> Vec<String> {
     // No list: the scene's own; a list (or `all`): each named one instead.
     let expand = |v: &[String], all: Vec<String>| -> Vec<Option<String>> {
         if v.is_empty() {
@@ -30,7 +40,12 @@ pub fn variants(scenes: &[String], materials: &[String], sensors: &[String]) -> 
         names.into_iter().map(Some).collect()
     };
     let scenes: Vec<String> = if scenes.is_empty() {
-        SEAM_SCENES.iter().map(|s| s.to_string()).collect()
+        let all: &[&str] = if pointing {
+            &POINTING_SEAM_SCENES
+        } else {
+            &SEAM_SCENES
+        };
+        all.iter().map(|s| s.to_string()).collect()
     } else {
         scenes.to_vec()
     };
@@ -71,6 +86,7 @@ pub fn eval_seams(
     scenes: &[String],
     backend: Backend,
     json: Option<&Path>,
+    pointing: bool,
     show: bool,
 ) -> Result<String, CliError> {
     use crate::eval::seams;
@@ -81,10 +97,20 @@ pub fn eval_seams(
     let ctx = crate::gpu::select(backend)?;
     let bar = progress((attempts * scenes.len()) as u64, show, "attempts");
     let t0 = std::time::Instant::now();
-    let rows = seams::run(&scenes, attempts.max(1), ctx.as_ref(), &bar).map_err(CliError::Usage)?;
+    let run = if pointing {
+        seams::run_pointing
+    } else {
+        seams::run
+    };
+    let rows = run(&scenes, attempts.max(1), ctx.as_ref(), &bar).map_err(CliError::Usage)?;
     bar.finish_and_clear();
+    let how = if pointing {
+        "taught end to end by the operator's pointing, gestures and gate included; seam ms: the frame of the last confirm"
+    } else {
+        "seeds inside the true faces"
+    };
     let mut out = format!(
-        "Seams of several edges, {attempts} attempts per scene (independent noise; seeds inside the true faces), on {}, {:.1} s\n\n",
+        "Seams of several edges, {attempts} attempts per scene (independent noise; {how}), on {}, {:.1} s\n\n",
         ctx.as_ref().map(|c| c.info.name.clone()).unwrap_or_else(|| "cpu".into()),
         t0.elapsed().as_secs_f64()
     );

@@ -40,8 +40,8 @@ pub struct TeachCli {
     pub realtime: bool,
     /// Show the operator display window (`--view`).
     pub view: bool,
-    /// Which faces a seam's further edges lie between.
-    pub seam: crate::seam::SeamMode,
+    /// Which faces a seam's further edges lie between; `None`: a scene's own mode, else chain.
+    pub seam: Option<crate::seam::SeamMode>,
     /// Blend radius at a seam's corners, metres.
     pub blend_m: f64,
     pub progress: bool,
@@ -68,7 +68,7 @@ impl TeachCli {
             mcap: None,
             realtime: false,
             view: false,
-            seam: crate::seam::SeamMode::Chain,
+            seam: None,
             blend_m: crate::seam::program::DEFAULT_BLEND_M,
             progress: false,
         }
@@ -125,7 +125,7 @@ fn teach_loop(
     }
     opts.hand_choice = o.hand;
     opts.realtime = o.realtime;
-    opts.seam_mode = o.seam;
+    opts.seam_mode = o.seam.unwrap_or_default();
     if !(o.blend_m.is_finite() && (0.0..=0.05).contains(&o.blend_m)) {
         return Err(CliError::Usage(format!(
             "--blend-mm {}: give 0 to 50 mm",
@@ -202,6 +202,9 @@ fn teach_loop(
         }
         let truth = scene.truth_header();
         let name = scene.cfg.name.clone();
+        if o.seam.is_none() {
+            opts.seam_mode = scene.cfg.seam.unwrap_or_default();
+        }
         let mut src = crate::scene::record::SceneSource::new(&mut scene);
         let (result, stopped) = if o.realtime {
             // Rendered first: played at its timestamps, the scene is a camera, and a camera's
@@ -311,7 +314,35 @@ pub fn teach(o: &TeachCli) -> Result<Report, CliError> {
         );
     }
     let mut doc = crate::teach::output::document(&r, &name);
-    if let Some(err) = truth
+    let true_seam = truth.as_ref().and_then(|t| t.seam.as_ref());
+    if let (Some(seam), Some(ts)) = (&r.seam, true_seam) {
+        match crate::eval::seams::score(seam, &ts.corners, ts.closed) {
+            Ok(sc) => {
+                let c = &sc.corner_errors_mm;
+                let _ = writeln!(
+                    s,
+                    "  seam against truth: corners {} mm (mean {:.2}, max {:.2}), Hausdorff {:.2} mm{}, {}",
+                    c.iter().map(|e| format!("{e:.2}")).collect::<Vec<_>>().join(" / "),
+                    c.iter().sum::<f64>() / c.len().max(1) as f64,
+                    c.iter().copied().fold(0.0, f64::max),
+                    sc.hausdorff_mm,
+                    sc.outline_hausdorff_mm
+                        .map(|o| format!(", outline edges {o:.2} mm"))
+                        .unwrap_or_default(),
+                    match (sc.closed, sc.should_close) {
+                        (true, true) => "closed, as it should be",
+                        (false, false) => "open, as it should be",
+                        (true, false) => "closed, but the true seam is open",
+                        (false, true) => "OPEN, but the true seam is closed",
+                    }
+                );
+                doc["truth_error_mm"] = serde_json::json!({ "seam": sc });
+            }
+            Err(e) => {
+                let _ = writeln!(s, "  seam against truth: {e}");
+            }
+        }
+    } else if let Some(err) = truth
         .as_ref()
         .and_then(|t| crate::eval::corners::teach_errors(&r, t))
     {

@@ -45,6 +45,61 @@ fn mean_3s(v: &[f64]) -> (f64, f64) {
     (m, m + 3.0 * var.sqrt())
 }
 
+/// How a taught seam compares with the true one.
+#[derive(Clone, Debug, Serialize)]
+pub struct SeamScore {
+    /// Each true corner's error in order, mm (a closed seam's repeated first corner once).
+    pub corner_errors_mm: Vec<f64>,
+    /// The polyline's Hausdorff distance from the true one, mm.
+    pub hausdorff_mm: f64,
+    /// The largest Hausdorff distance of an outline edge's stretch (corner to corner) from the
+    /// true one, mm; `None` without outline edges.
+    pub outline_hausdorff_mm: Option<f64>,
+    pub closed: bool,
+    pub should_close: bool,
+}
+
+fn distinct_corners(points: usize, closed: bool) -> usize {
+    points - usize::from(closed && points > 0)
+}
+
+/// Scores `got` against the true seam's corner points `want` (closed or not); an error when
+/// the corner counts differ.
+pub fn score(got: &Seam, want: &[[f64; 3]], should_close: bool) -> Result<SeamScore, String> {
+    let pts = got.points();
+    if pts.len() != want.len() {
+        return Err(format!(
+            "{} corners, the truth has {}",
+            pts.len(),
+            want.len()
+        ));
+    }
+    let mm = |a: [f64; 3], b: [f64; 3]| {
+        ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt() * 1000.0
+    };
+    let corner_errors_mm = pts
+        .iter()
+        .zip(want)
+        .take(distinct_corners(want.len(), should_close))
+        .map(|(g, w)| mm(*g, *w))
+        .collect();
+    // Segment k of the polyline is edge k (open or closed).
+    let outline = got
+        .edges
+        .iter()
+        .enumerate()
+        .filter(|(_, e)| e.kind == crate::seam::EdgeKind::Outline)
+        .map(|(k, _)| crate::seam::hausdorff(&pts[k..k + 2], &want[k..k + 2]) * 1000.0)
+        .fold(None, |m: Option<f64>, h| Some(m.map_or(h, |m| m.max(h))));
+    Ok(SeamScore {
+        corner_errors_mm,
+        hausdorff_mm: crate::seam::hausdorff(&pts, want) * 1000.0,
+        outline_hausdorff_mm: outline,
+        closed: got.closed,
+        should_close,
+    })
+}
+
 /// The seam taught from `seeds` (one per face, in order) on the normal frame of the scene's
 /// first frames.
 pub fn teach(
@@ -99,42 +154,18 @@ pub fn teach(
     from_edge_results(mode, &refs).ok_or_else(|| "no edges".into())
 }
 
-/// A built-in scene by spec `NAME[/MATERIAL][@SENSOR]`: the workpiece in a material preset
-/// ([`crate::scene::config::Material::presets`]) and the sensor model replaced
-/// ([`crate::scene::config::SensorModel`], by its scene-file name).
+/// A built-in scene by spec `NAME[/MATERIAL][@SENSOR]` ([`crate::scene::record::variant`]).
 pub fn scene_variant(spec: &str) -> Result<Scene, String> {
-    let (rest, sensor) = match spec.split_once('@') {
-        Some((a, b)) => (a, Some(b)),
-        None => (spec, None),
-    };
-    let (name, material) = match rest.split_once('/') {
-        Some((a, b)) => (a, Some(b)),
-        None => (rest, None),
-    };
-    let base = Scene::builtin(name).map_err(|e| e.to_string())?;
-    if material.is_none() && sensor.is_none() {
-        return Ok(base);
-    }
-    let mut cfg = base.cfg.clone();
-    if let Some(m) = material {
-        cfg = cfg.with_workpiece_material(m)?;
-    }
-    if let Some(sm) = sensor {
-        cfg.noise.model = crate::scene::config::SensorModel::ALL
-            .into_iter()
-            .find(|x| x.name() == sm)
-            .ok_or_else(|| {
-                format!(
-                    "no sensor model '{sm}' (models: {})",
-                    crate::scene::config::SensorModel::ALL
-                        .map(|x| x.name())
-                        .join(", ")
-                )
-            })?;
-        cfg.name = format!("{}@{sm}", cfg.name);
-    }
-    Scene::from_config(cfg, std::path::Path::new(&format!("scenes/{name}.toml")))
-        .map_err(|e| e.to_string())
+    crate::scene::record::variant(spec).map_err(|e| e.to_string())
+}
+
+/// The scene of spec `name` and its true seam; an error when it has none.
+fn seam_scene(name: &str) -> Result<(Scene, Seam), String> {
+    let scene = scene_variant(name)?;
+    let truth = scene
+        .true_seam()
+        .ok_or_else(|| format!("{name}: not a seam scene (it needs three or more teach faces)"))?;
+    Ok((scene, truth))
 }
 
 /// Runs `attempts` renders (noise seed 1000 + attempt) of each scene (a spec of
@@ -148,10 +179,7 @@ pub fn run(
     let cfg = PreprocessConfig::default();
     let mut out = Vec::new();
     for name in scenes {
-        let mut scene = scene_variant(name)?;
-        let truth = scene.true_seam().ok_or_else(|| {
-            format!("{name}: not a seam scene (it needs three or more teach faces)")
-        })?;
+        let (mut scene, truth) = seam_scene(name)?;
         let mode = scene.cfg.seam.unwrap_or_default();
         let clean = scene.render(0).clean_m;
         let seeds = scene
@@ -176,9 +204,7 @@ pub fn run(
         let mut builder =
             crate::preprocess::NormalFrameBuilder::new(k, cfg, gpu).map_err(|e| e.to_string())?;
         let want = truth.points();
-        let mut per_corner = vec![Vec::new(); want.len()];
-        let (mut hd, mut failures, mut closed, mut seam_ms) = (Vec::new(), 0, 0, Vec::new());
-        let mut ohd = Vec::new();
+        let mut acc = Acc::new(name, attempts, &truth);
         for a in 0..attempts {
             let nf = super::attempt_normal_frame(
                 &mut scene,
@@ -189,71 +215,148 @@ pub fn run(
             )?;
             let t0 = std::time::Instant::now();
             let taught = teach(&nf, &seeds, mode, grower.as_mut());
-            seam_ms.push(t0.elapsed().as_secs_f64() * 1000.0);
-            match taught {
-                Ok(s) => {
-                    let got = s.points();
-                    if got.len() == want.len() {
-                        for (i, (g, w)) in got.iter().zip(&want).enumerate() {
-                            let d = ((g[0] - w[0]).powi(2)
-                                + (g[1] - w[1]).powi(2)
-                                + (g[2] - w[2]).powi(2))
-                            .sqrt();
-                            per_corner[i].push(d * 1000.0);
-                        }
-                        hd.push(crate::seam::hausdorff(&got, &want) * 1000.0);
-                        // Segment k of the polyline is edge k (open or closed).
-                        let outl = s
-                            .edges
-                            .iter()
-                            .enumerate()
-                            .filter(|(_, e)| e.kind == crate::seam::EdgeKind::Outline)
-                            .map(|(k, _)| {
-                                crate::seam::hausdorff(&got[k..k + 2], &want[k..k + 2]) * 1000.0
-                            })
-                            .fold(f64::NAN, f64::max);
-                        if !outl.is_nan() {
-                            ohd.push(outl);
-                        }
-                        closed += s.closed as usize;
-                    } else {
-                        let msg = format!(
-                            "{name} attempt {a}: {} corners, the truth has {}",
-                            got.len(),
-                            want.len()
-                        );
-                        progress.suspend(|| eprintln!("{msg}"));
-                        failures += 1;
-                    }
-                }
-                Err(e) => {
-                    progress.suspend(|| eprintln!("{name} attempt {a}: {e}"));
-                    failures += 1;
-                }
-            }
+            acc.seam_ms.push(t0.elapsed().as_secs_f64() * 1000.0);
+            acc.add(
+                a,
+                taught.and_then(|s| score(&s, &want, truth.closed)),
+                progress,
+            );
             progress.inc(1);
         }
-        // A closed seam's first and last corner are one point: count it once.
-        if truth.closed {
-            per_corner.pop();
-        }
-        let all: Vec<f64> = per_corner.iter().flatten().copied().collect();
-        let (mean, mean3s) = mean_3s(&all);
-        let worst = per_corner.iter().map(|c| mean_3s(c).1).fold(0.0, f64::max);
-        out.push(SeamStats {
-            scene: name.to_string(),
+        out.push(acc.stats());
+    }
+    Ok(out)
+}
+
+/// Gathers the scores of a scene's attempts into its [`SeamStats`].
+struct Acc {
+    name: String,
+    attempts: usize,
+    should_close: bool,
+    per_corner: Vec<Vec<f64>>,
+    hausdorff: Vec<f64>,
+    outline: Vec<f64>,
+    seam_ms: Vec<f64>,
+    closed: usize,
+    failures: usize,
+}
+
+impl Acc {
+    fn new(name: &str, attempts: usize, truth: &Seam) -> Acc {
+        Acc {
+            name: name.to_string(),
             attempts,
-            failures,
-            corner_errors_mm: per_corner,
+            should_close: truth.closed,
+            per_corner: vec![Vec::new(); distinct_corners(truth.corners.len(), truth.closed)],
+            hausdorff: Vec::new(),
+            outline: Vec::new(),
+            seam_ms: Vec::new(),
+            closed: 0,
+            failures: 0,
+        }
+    }
+
+    /// One attempt's score, or why it failed (printed above the progress bar).
+    fn add(&mut self, a: usize, r: Result<SeamScore, String>, progress: &indicatif::ProgressBar) {
+        match r {
+            Ok(sc) => {
+                for (i, e) in sc.corner_errors_mm.iter().enumerate() {
+                    self.per_corner[i].push(*e);
+                }
+                self.hausdorff.push(sc.hausdorff_mm);
+                self.outline.extend(sc.outline_hausdorff_mm);
+                self.closed += sc.closed as usize;
+            }
+            Err(msg) => {
+                progress.suspend(|| eprintln!("{} attempt {a}: {msg}", self.name));
+                self.failures += 1;
+            }
+        }
+    }
+
+    fn stats(self) -> SeamStats {
+        let all: Vec<f64> = self.per_corner.iter().flatten().copied().collect();
+        let (mean, mean3s) = mean_3s(&all);
+        let worst = self
+            .per_corner
+            .iter()
+            .map(|c| mean_3s(c).1)
+            .fold(0.0, f64::max);
+        SeamStats {
+            scene: self.name,
+            attempts: self.attempts,
+            failures: self.failures,
+            corner_errors_mm: self.per_corner,
             mean_mm: mean,
             mean3s_mm: mean3s,
             worst_corner_mean3s_mm: worst,
-            hausdorff_mm: hd,
-            outline_hausdorff_mm: ohd,
-            seam_ms,
-            closed,
-            should_close: truth.closed,
-        });
+            hausdorff_mm: self.hausdorff,
+            outline_hausdorff_mm: self.outline,
+            seam_ms: self.seam_ms,
+            closed: self.closed,
+            should_close: self.should_close,
+        }
+    }
+}
+
+/// Like [`run`], but taught end to end by pointing: each attempt (noise seed 1000 + attempt)
+/// runs the scene's whole operator timeline through the teach loop, gestures, safety gate and
+/// pointing ray included, in the scene's seam mode. `seam_ms` is the engine time of the frame
+/// that took the last confirm (its face, edge and the whole seam).
+pub fn run_pointing(
+    scenes: &[&str],
+    attempts: usize,
+    gpu: Option<&Arc<crate::gpu::GpuContext>>,
+    progress: &indicatif::ProgressBar,
+) -> Result<Vec<SeamStats>, String> {
+    let mut out = Vec::new();
+    for name in scenes {
+        let (mut scene, truth) = seam_scene(name)?;
+        if scene.cfg.operator.is_none() {
+            return Err(format!("{name}: the scene has no operator to point"));
+        }
+        let want = truth.points();
+        let fps = scene.cfg.fps;
+        let mut acc = Acc::new(name, attempts, &truth);
+        for a in 0..attempts {
+            scene.set_seed(1000 + a as u64);
+            let o = crate::teach::run::TeachOptions {
+                seam_mode: scene.cfg.seam.unwrap_or_default(),
+                ..Default::default()
+            };
+            let mut src = crate::scene::record::SceneSource::new(&mut scene);
+            let (r, stopped) = crate::teach::run::run_source(
+                &mut src,
+                o,
+                false,
+                gpu.cloned(),
+                &indicatif::ProgressBar::hidden(),
+                None,
+            )
+            .map_err(|e| format!("{name}: {e}"))?;
+            let last = r.events.iter().rev().find(|e| e.kind == "plane_saved");
+            if let Some(e) = last {
+                let i = (e.t_ms / 1000.0 * fps).round() as usize;
+                acc.seam_ms.extend(r.timings.get(i).map(|t| t.ms));
+            }
+            let taught = match (stopped, r.seam) {
+                (Some(e), _) => Err(format!("reading stopped: {e}")),
+                (None, Some(s)) => score(&s, &want, truth.closed),
+                (None, None) => Err(format!(
+                    "no seam: {} face(s) saved ({})",
+                    r.planes.len(),
+                    r.events
+                        .iter()
+                        .filter(|e| e.kind == "error")
+                        .map(|e| e.detail["message"].as_str().unwrap_or("?").to_string())
+                        .collect::<Vec<_>>()
+                        .join("; ")
+                )),
+            };
+            acc.add(a, taught, progress);
+            progress.inc(1);
+        }
+        out.push(acc.stats());
     }
     Ok(out)
 }
@@ -308,5 +411,5 @@ pub fn table(rows: &[SeamStats]) -> String {
             }
         );
     }
-    s + "corner: every corner over every attempt; worst corner: the largest per-corner mean + 3σ; hausdorff: the polyline's, mean / max over attempts; outline: the worst outline edge's Hausdorff (corner to corner), mean / max; closed: attempts that closed / that should; seam ms: median engine time for all faces and edges (the work after the last confirm is one face of it)\n"
+    s + "corner: every corner over every attempt; worst corner: the largest per-corner mean + 3σ; hausdorff: the polyline's, mean / max over attempts; outline: the worst outline edge's Hausdorff (corner to corner), mean / max; closed: attempts that closed / that should; seam ms: median engine time per attempt (from seeds: growing every face and edge, an upper bound on the work after the last confirm; --pointing: the frame that took the last confirm)\n"
 }

@@ -87,6 +87,18 @@ pub struct Truth {
     pub start: [f64; 3],
     pub end: [f64; 3],
     pub frames: Vec<TruthFrame>,
+    /// The true seam, for scenes that teach three or more faces.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub seam: Option<TruthSeam>,
+}
+
+/// The true seam of a seam scene: its corners in teaching order (a closed seam's last corner
+/// repeats its first) and the kind of each edge (`intersection` or `outline`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct TruthSeam {
+    pub corners: Vec<[f64; 3]>,
+    pub kinds: Vec<crate::seam::EdgeKind>,
+    pub closed: bool,
 }
 
 /// An opened session: its document and where it lives.

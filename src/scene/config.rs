@@ -410,6 +410,10 @@ pub struct Keyframe {
     /// Where the operator stands from this key on (world x, y); default: the operator's position.
     #[serde(default)]
     pub body: Option<[f64; 2]>,
+    /// Which way the operator faces from this key on (degrees from world +x, counter-clockwise),
+    /// turning between keys along the shorter way; default: the operator's `facing_deg`.
+    #[serde(default)]
+    pub facing_deg: Option<f64>,
     pub right: HandKey,
     pub left: HandKey,
 }
@@ -585,6 +589,9 @@ impl SceneConfig {
                 if let Some(b) = key.body {
                     num(&kk("body.x"), b[0], -WORLD_M, WORLD_M)?;
                     num(&kk("body.y"), b[1], -WORLD_M, WORLD_M)?;
+                }
+                if let Some(f) = key.facing_deg {
+                    num(&kk("facing_deg"), f, -360.0, 360.0)?;
                 }
                 for (side, h) in [("right", &key.right), ("left", &key.left)] {
                     let hk = |f: &str| kk(&format!("{side}.{f}"));

@@ -253,10 +253,15 @@ impl Body {
             hand: HandDims::from_metres(cfg.hand_length, cfg.palm_width, cfg.finger_radius),
         }
     }
-    fn moved(&self, pos: Option<[f64; 2]>) -> Body {
+    /// The body standing at `pos` facing `facing` (radians) where given, else as configured.
+    fn moved(&self, pos: Option<[f64; 2]>, facing: Option<f64>) -> Body {
         let mut b = Body { ..*self };
         if let Some(p) = pos {
             b.base = DVec3::new(p[0], p[1], 0.0);
+        }
+        if let Some(a) = facing {
+            b.fwd = DVec3::new(a.cos(), a.sin(), 0.0);
+            b.right = b.fwd.cross(b.up);
         }
         b
     }
@@ -312,7 +317,7 @@ fn key_pose(
         let prev = key_pose(body, side, keys, idx - 1, cam)?;
         return Ok(KeyPose { gesture, ..prev });
     }
-    let body = &body.moved(keys[idx].body);
+    let body = &body.moved(keys[idx].body, keys[idx].facing_deg.map(f64::to_radians));
     if !key.raised {
         let palm = body.shoulder(side) - body.up * 0.58 * body.k + body.fwd * 0.06;
         return Ok(KeyPose {
@@ -435,9 +440,13 @@ pub fn pose(cfg: &OperatorConfig, t: f64, cam: DVec3) -> OperatorPose {
     };
     let w = if t < keys[0].t { 0.0 } else { w };
     let body0 = Body::new(cfg);
-    let pa = body0.moved(keys[i].body).base;
-    let pb = body0.moved(keys[j].body).base;
-    let mut body = body0.moved(None);
+    let pa = body0.moved(keys[i].body, None).base;
+    let pb = body0.moved(keys[j].body, None).base;
+    // The facing turns the shorter way between the keys.
+    let fa = keys[i].facing_deg.unwrap_or(cfg.facing_deg);
+    let fb = keys[j].facing_deg.unwrap_or(cfg.facing_deg);
+    let turn = (fb - fa + 540.0).rem_euclid(360.0) - 180.0;
+    let mut body = body0.moved(None, Some((fa + turn * w).to_radians()));
     body.base = pa.lerp(pb, w);
     let mut shapes = Vec::with_capacity(64);
     // Torso, shoulders, neck, head.
@@ -579,5 +588,55 @@ pub fn pose(cfg: &OperatorConfig, t: f64, cam: DVec3) -> OperatorPose {
         joints,
         hands: [right, left],
         reach_shortfall: shortfall,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn joint(p: &OperatorPose, name: &str) -> DVec3 {
+        p.joints.iter().find(|(n, _)| *n == name).unwrap().1
+    }
+
+    #[test]
+    fn the_operator_walks_and_turns_between_keys_the_shorter_way() {
+        // From (0, 0) facing 170° to (1, 0) facing -170°: halfway it stands at (0.5, 0) facing
+        // 180° (a 20° turn through 180°, not 340° through 0°).
+        let cfg: OperatorConfig = toml::from_str(
+            r#"
+            position = [0.0, 0.0]
+            facing_deg = 0.0
+            [[keys]]
+            t = 0.0
+            body = [0.0, 0.0]
+            facing_deg = 170.0
+            right = { gesture = "open", raised = false }
+            left = { gesture = "open", raised = false }
+            [[keys]]
+            t = 1.0
+            body = [1.0, 0.0]
+            facing_deg = -170.0
+            right = { gesture = "open", raised = false }
+            left = { gesture = "open", raised = false }
+            "#,
+        )
+        .unwrap();
+        let cam = DVec3::new(0.0, -3.0, 1.5);
+        let facing = |t: f64| {
+            let p = pose(&cfg, t, cam);
+            // The body's right is its facing turned clockwise by 90°: right = (f.y, -f.x).
+            let r = (joint(&p, "ShoulderRight") - joint(&p, "ShoulderLeft")).normalize();
+            let base = joint(&p, "SpineBase");
+            (r.x.atan2(-r.y).to_degrees(), base)
+        };
+        let (f0, b0) = facing(0.0);
+        let (fm, bm) = facing(0.5);
+        let (f1, b1) = facing(1.0);
+        let wrap = |a: f64| (a + 540.0).rem_euclid(360.0) - 180.0;
+        assert!(wrap(f0 - 170.0).abs() < 1e-6, "{f0}");
+        assert!(wrap(fm - 180.0).abs() < 1e-6, "{fm}");
+        assert!(wrap(f1 + 170.0).abs() < 1e-6, "{f1}");
+        assert!(b0.x.abs() < 1e-9 && (bm.x - 0.5).abs() < 1e-9 && (b1.x - 1.0).abs() < 1e-9);
     }
 }

@@ -489,6 +489,7 @@ fn try_generate(seed: u64, attempt: u64) -> Option<RandomScene> {
         keys.push(Keyframe {
             t,
             body: None,
+            facing_deg: None,
             right,
             left,
         });

@@ -7,14 +7,16 @@ use crate::io::{self, FrameSource, IoError, SessionWriter};
 use crate::viz::Canvas;
 use std::path::Path;
 
-/// Opens a scene by path, or by built-in name (`cardboard_box`, …) when no such file exists.
+/// Opens a scene by path, or by built-in name (`cardboard_box`, …) or variant spec
+/// (`box_lid/aluminium_raw`, see [`variant`]) when no such file exists.
 pub fn open(spec: &str) -> Result<Scene, SceneError> {
     let p = Path::new(spec);
     if p.is_file() {
         return Scene::load(p);
     }
-    if BUILTIN.iter().any(|(n, _)| *n == spec) {
-        return Scene::builtin(spec);
+    let name = spec.split(['/', '@']).next().unwrap_or(spec);
+    if BUILTIN.iter().any(|(n, _)| *n == name) {
+        return variant(spec);
     }
     Err(SceneError::Invalid {
         path: p.into(),
@@ -23,6 +25,47 @@ pub fn open(spec: &str) -> Result<Scene, SceneError> {
             BUILTIN.iter().map(|b| b.0).collect::<Vec<_>>().join(", ")
         ),
     })
+}
+
+/// A built-in scene by spec `NAME[/MATERIAL][@SENSOR]`: the workpiece in a material preset
+/// ([`crate::scene::config::Material::presets`]) and the sensor model replaced
+/// ([`crate::scene::config::SensorModel`], by its scene-file name).
+pub fn variant(spec: &str) -> Result<Scene, SceneError> {
+    let (rest, sensor) = match spec.split_once('@') {
+        Some((a, b)) => (a, Some(b)),
+        None => (spec, None),
+    };
+    let (name, material) = match rest.split_once('/') {
+        Some((a, b)) => (a, Some(b)),
+        None => (rest, None),
+    };
+    let invalid = |msg: String| SceneError::Invalid {
+        path: spec.into(),
+        msg,
+    };
+    let base = Scene::builtin(name)?;
+    if material.is_none() && sensor.is_none() {
+        return Ok(base);
+    }
+    let mut cfg = base.cfg.clone();
+    if let Some(m) = material {
+        cfg = cfg.with_workpiece_material(m).map_err(invalid)?;
+    }
+    if let Some(sm) = sensor {
+        cfg.noise.model = crate::scene::config::SensorModel::ALL
+            .into_iter()
+            .find(|x| x.name() == sm)
+            .ok_or_else(|| {
+                invalid(format!(
+                    "no sensor model '{sm}' (models: {})",
+                    crate::scene::config::SensorModel::ALL
+                        .map(|x| x.name())
+                        .join(", ")
+                ))
+            })?;
+        cfg.name = format!("{}@{sm}", cfg.name);
+    }
+    Scene::from_config(cfg, Path::new(&format!("scenes/{name}.toml")))
 }
 
 /// Options of [`render_to`].

@@ -219,11 +219,17 @@ impl Scene {
             .filter_map(|f| self.face_plane(f))
             .collect();
         let (start, end) = self.true_edge().unwrap_or(([0.0; 3], [0.0; 3]));
+        let seam = self.true_seam().map(|s| crate::io::session::TruthSeam {
+            corners: s.points(),
+            kinds: s.edges.iter().map(|e| e.kind).collect(),
+            closed: s.closed,
+        });
         Truth {
             planes,
             start,
             end,
             frames: Vec::new(),
+            seam,
         }
     }
 

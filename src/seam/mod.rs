@@ -38,7 +38,7 @@ pub const MAX_CORNER_SHIFT_M: f64 = 0.05;
 pub const CLOSE_EXTENT: f64 = 1.5;
 
 /// What kind of edge a seam edge is.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, serde::Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum EdgeKind {
     /// Where two confirmed faces' planes meet.

@@ -231,5 +231,28 @@ pub fn summary(r: &TeachResult, name: &str) -> (String, Option<String>) {
             s += "  NOT CALIBRATED: the path is in the camera frame (pass --calib FILE for the robot base frame); the programs say so\n";
         }
     }
+    if let Some(seam) = &r.seam {
+        let kinds: Vec<&str> = seam
+            .edges
+            .iter()
+            .map(|e| match e.kind {
+                crate::seam::EdgeKind::Intersection => "intersection",
+                crate::seam::EdgeKind::Outline => "outline",
+            })
+            .collect();
+        let _ = writeln!(
+            s,
+            "\nseam: {} edges ({}), {}; the programs run through every corner",
+            seam.edges.len(),
+            kinds.join(", "),
+            if seam.closed { "closed" } else { "open" }
+        );
+        for (i, p) in seam.points().iter().enumerate() {
+            let _ = writeln!(s, "  corner {i}: {:?} (m, camera frame)", round3(*p));
+        }
+        for w in &seam.warnings {
+            let _ = writeln!(s, "  warning: {w}");
+        }
+    }
     (s, None)
 }
