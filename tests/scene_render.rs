@@ -296,3 +296,35 @@ fn teach_scenes_have_edges_and_enough_frames() {
     let g = Scene::builtin("gestures").unwrap();
     assert!(g.frame_count() > 300);
 }
+
+#[test]
+fn a_seam_scene_session_carries_its_true_seam_and_a_variant_spec_its_material() {
+    // `render box_lid/aluminium_raw`: the truth.json of a seam scene holds the true seam (five
+    // corners, the first repeated, closed; the lid's two outline edges), read back as written;
+    // a two-face scene has none.
+    let tmp = tempfile::tempdir().unwrap();
+    let opts = RenderOptions {
+        frames: Some(1),
+        ..Default::default()
+    };
+    let mut s = pointpath::scene::record::open("box_lid/aluminium_raw").unwrap();
+    assert!(s
+        .cfg
+        .objects
+        .iter()
+        .any(|o| o.material() == "aluminium_raw"));
+    render(&mut s, &tmp.path().join("lid"), &opts, false).unwrap();
+    let session = pointpath::io::session::Session::open(&tmp.path().join("lid")).unwrap();
+    let seam = session.truth().unwrap().unwrap().seam.expect("a true seam");
+    let want = s.true_seam().unwrap();
+    assert_eq!(seam.corners, want.points());
+    assert!(seam.closed && seam.corners.len() == 5);
+    assert_eq!(seam.corners[0], seam.corners[4]);
+    use pointpath::seam::EdgeKind::{Intersection, Outline};
+    assert_eq!(seam.kinds, [Intersection, Outline, Outline, Intersection]);
+    let mut c = Scene::builtin("cardboard_box").unwrap();
+    render(&mut c, &tmp.path().join("box"), &opts, false).unwrap();
+    let s2 = pointpath::io::session::Session::open(&tmp.path().join("box")).unwrap();
+    assert!(s2.truth().unwrap().unwrap().seam.is_none());
+    assert!(pointpath::scene::record::open("box_lid/nosuch").is_err());
+}
