@@ -13,9 +13,17 @@ pub enum HandChoice {
     Right,
     Left,
     /// The hand whose debounced gesture last turned to an intent (point, pistol, rock or open)
-    /// while the followed hand showed none; the right hand until one does.
+    /// while the followed hand had shown none for [`SWITCH_IDLE_FRAMES`]; the right hand until
+    /// one does.
     Auto,
 }
+
+/// Frames (0.27 s at 30 frames/s) the followed hand must show no intent before the other hand
+/// can take over. A confirmation is a fist right after a point: without the wait, the other
+/// hand showing `open` or a false `point` in those frames (rising from the side, or a fist
+/// misread) took over and the confirmation was lost (randomized seed 10029, the L-bracket
+/// scene while both hands rose).
+pub const SWITCH_IDLE_FRAMES: usize = 8;
 
 /// Keeps the choice between frames, with a debouncer per hand for the choice alone.
 #[derive(Clone, Debug)]
@@ -23,6 +31,8 @@ pub struct HandSelector {
     choice: HandChoice,
     active: HandSource,
     deb: [(HandSource, Debouncer); 2],
+    /// Consecutive frames the followed hand has shown no intent (saturating).
+    idle: usize,
 }
 
 fn intent(g: Option<Gesture>) -> bool {
@@ -42,6 +52,7 @@ impl HandSelector {
                 _ => HandSource::Right,
             },
             deb: [(HandSource::Right, d()), (HandSource::Left, d())],
+            idle: SWITCH_IDLE_FRAMES,
         }
     }
 
@@ -81,17 +92,82 @@ impl HandSelector {
                 HandSource::Left => (now_l, now_r),
                 _ => (now_r, now_l),
             };
-            if intent(other) && !intent(cur) {
+            self.idle = if intent(cur) {
+                0
+            } else {
+                (self.idle + 1).min(SWITCH_IDLE_FRAMES)
+            };
+            if intent(other) && self.idle >= SWITCH_IDLE_FRAMES {
                 self.active = if self.active == HandSource::Left {
                     HandSource::Right
                 } else {
                     HandSource::Left
                 };
+                self.idle = 0;
             }
         }
         match self.active {
             HandSource::Left => left,
             _ => right,
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::hand::palm::Circle;
+
+    fn det(source: HandSource, g: Option<Gesture>) -> HandDetection {
+        HandDetection {
+            source,
+            palm: Circle {
+                cx: 100.0,
+                cy: 100.0,
+                r: 20.0,
+            },
+            palm_p: [0.0, 0.0, 1.5],
+            palm_r_m: 0.04,
+            tips: Vec::new(),
+            raw: g,
+            pointing: None,
+            pointed_px: None,
+            ray_from: [0.0, 0.0, 1.5],
+            wrist_dir: [0.0, -1.0],
+            contour: Vec::new(),
+            candidates: Vec::new(),
+            pixels: Vec::new(),
+        }
+    }
+
+    /// Feeds `n` frames of (right, left) raw gestures; the source followed after the last.
+    fn feed(s: &mut HandSelector, n: usize, r: Option<Gesture>, l: Option<Gesture>) -> HandSource {
+        let dets = [det(HandSource::Right, r), det(HandSource::Left, l)];
+        let mut got = HandSource::Right;
+        for _ in 0..n {
+            got = s.choose(&dets).unwrap().source;
+        }
+        got
+    }
+
+    #[test]
+    fn a_confirming_fist_keeps_the_hand_and_an_idle_one_hands_over() {
+        use Gesture::{Fist, Open, Point};
+        let mut s = HandSelector::new(HandChoice::Auto);
+        // A left-handed operator: the right hand idle from the start, the left points.
+        assert_eq!(feed(&mut s, 10, Some(Fist), Some(Point)), HandSource::Left);
+        let mut s = HandSelector::new(HandChoice::Auto);
+        assert_eq!(feed(&mut s, 20, Some(Point), Some(Fist)), HandSource::Right);
+        // The right confirms with a fist while the left, rising, shows open: kept for
+        // SWITCH_IDLE_FRAMES (the fist's own debounce included), then handed over.
+        let keep = SWITCH_IDLE_FRAMES + DEBOUNCE_FRAMES - 2;
+        assert_eq!(
+            feed(&mut s, keep, Some(Fist), Some(Open)),
+            HandSource::Right
+        );
+        assert_eq!(feed(&mut s, 3, Some(Fist), Some(Open)), HandSource::Left);
+        // The fixed choices never move.
+        let mut s = HandSelector::new(HandChoice::Right);
+        assert_eq!(feed(&mut s, 40, None, Some(Point)), HandSource::Right);
     }
 }
