@@ -5,8 +5,7 @@
 use pointpath::cli::{self, ProgramCli, TeachCli};
 use pointpath::frame::{Body, Frame, Joint, TrackingState};
 use pointpath::hand::gesture::Gesture;
-use pointpath::hand::palm::Circle;
-use pointpath::hand::{HandDetection, HandSource, Tip};
+use pointpath::hand::{HandDetection, HandSource};
 use pointpath::robot::writers::Format;
 use pointpath::robot::Workspace;
 use pointpath::teach::{Action, GateMode, StateMachine, TeachParams};
@@ -37,34 +36,7 @@ fn body(hands_up: bool, states: &[(&str, TrackingState)]) -> Body {
 }
 
 fn hand(g: Gesture) -> HandDetection {
-    let tips = if g == Gesture::Point {
-        vec![Tip {
-            px: [230.0, 100.0],
-            p: [0.0, 0.0, 1.5],
-            angle_deg: 30.0,
-        }]
-    } else {
-        Vec::new()
-    };
-    HandDetection {
-        source: HandSource::Right,
-        palm: Circle {
-            cx: 200.0,
-            cy: 100.0,
-            r: 20.0,
-        },
-        palm_p: [0.0, 0.0, 1.5],
-        palm_r_m: 0.04,
-        pointing: tips.first().copied(),
-        tips,
-        raw: Some(g),
-        pointed_px: None,
-        ray_from: [0.0, 0.0, 1.5],
-        wrist_dir: [0.0, -1.0],
-        contour: Vec::new(),
-        candidates: Vec::new(),
-        pixels: Vec::new(),
-    }
+    HandDetection::synthetic(HandSource::Right, Some(g), 200.0)
 }
 
 /// Feeds `n` frames of `bodies` (none when `None`) showing gesture `g`; returns the actions.
@@ -181,6 +153,84 @@ fn briefly_inferred_joints_do_not_pause_but_long_ones_do() {
     feed(&mut sm, &mut i, 1, Some(&inf), Gesture::Point);
     assert!(sm.paused, "beyond the grace");
     assert!(sm.pause_reason.unwrap().contains("HandRight only inferred"));
+}
+
+/// The actions of: 14 frames pointing, `n` frames of `gap`, then 8 frames of a fist, all with
+/// good joints except during the gap.
+fn point_gap_confirm(gap: &Body, n: usize) -> (Vec<Action>, StateMachine) {
+    let mut sm = StateMachine::new(TeachParams::default());
+    let mut i = 0;
+    let up = body(true, &[]);
+    let mut a = feed(&mut sm, &mut i, 14, Some(&up), Gesture::Point);
+    a.extend(feed(&mut sm, &mut i, n, Some(gap), Gesture::Point));
+    a.extend(feed(&mut sm, &mut i, 14, Some(&up), Gesture::Fist));
+    (a, sm)
+}
+
+#[test]
+fn a_tracking_hiccup_keeps_the_pointing_but_a_dropped_hand_or_a_long_loss_does_not() {
+    // Before: a pointing hand whose joint the tracker lost for a few frames paused the gate, and
+    // the fist that followed confirmed nothing (held-out seed 10025 lost its second face so).
+    let lost = body(true, &[("HandRight", TrackingState::NotTracked)]);
+    let (a, sm) = point_gap_confirm(&lost, 8);
+    assert!(matches!(a.as_slice(), [Action::SavePlane { .. }]), "{a:?}");
+    let resumed = sm
+        .events
+        .iter()
+        .find(|e| e.kind == "resumed" && e.t_ms > 400.0);
+    assert_eq!(
+        resumed.map(|e| e.detail["kept_pointing"].clone()),
+        Some(serde_json::json!(true)),
+        "the log says the pointing was kept"
+    );
+    // Nothing counted while paused: no plane was saved before the gate opened again.
+    let saved = sm.events.iter().find(|e| e.kind == "plane_saved");
+    assert!(saved.is_none_or(|s| s.t_ms > resumed.unwrap().t_ms));
+    // The operator's own pause (hands below the navel) forgets the pointing.
+    let (a, _) = point_gap_confirm(&body(false, &[]), 8);
+    assert!(a.is_empty(), "a dropped hand: {a:?}");
+    // So does a tracking loss longer than KEEP_POINTING_MS (40 frames: 1.3 s).
+    let (a, _) = point_gap_confirm(&lost, 40);
+    assert!(a.is_empty(), "a long loss: {a:?}");
+}
+
+#[test]
+fn the_gate_ignores_a_one_frame_dip_of_a_jittering_hand_but_pauses_on_a_real_drop() {
+    let mut sm = StateMachine::new(TeachParams::default());
+    let mut i = 0;
+    let (up, down) = (body(true, &[]), body(false, &[]));
+    feed(&mut sm, &mut i, 10, Some(&up), Gesture::Point);
+    assert!(!sm.paused);
+    for _ in 0..3 {
+        feed(&mut sm, &mut i, 1, Some(&down), Gesture::Point);
+        feed(&mut sm, &mut i, 2, Some(&up), Gesture::Point);
+        assert!(!sm.paused, "a single frame below the navel is jitter");
+    }
+    feed(&mut sm, &mut i, 3, Some(&up), Gesture::Point);
+    feed(&mut sm, &mut i, 2, Some(&down), Gesture::Point);
+    assert!(!sm.paused, "two frames: not yet");
+    feed(&mut sm, &mut i, 1, Some(&down), Gesture::Point);
+    assert!(
+        sm.paused,
+        "the third frame below the navel pauses (GATE_MEDIAN_FRAMES = 5)"
+    );
+}
+
+#[test]
+fn an_inferred_spine_end_does_not_tilt_the_gate_when_the_other_is_tracked() {
+    // The spine is vertical (camera y down); SpineBase's inferred guess is 6 cm off sideways.
+    let mut b = body(true, &[("SpineBase", TrackingState::Inferred)]);
+    b.joints.get_mut("SpineBase").unwrap().p[0] = 0.06;
+    let h = pointpath::teach::hand_heights(&b).unwrap();
+    // Hands at y = -0.05, the navel at y = 0.1: 0.15 m above it along a vertical spine.
+    assert!(
+        (h[0] - 0.15).abs() < 1e-9 && (h[1] - 0.15).abs() < 1e-9,
+        "{h:?}"
+    );
+    // Were the guess trusted, the spine would lean 6.8° and the hands' heights differ by 4.8 cm.
+    b.joints.get_mut("SpineBase").unwrap().state = TrackingState::Tracked;
+    let t = pointpath::teach::hand_heights(&b).unwrap();
+    assert!((t[0] - t[1]).abs() > 0.04, "{t:?}");
 }
 
 #[test]

@@ -5,8 +5,7 @@
 use pointpath::eval::corners::teach_errors;
 use pointpath::frame::{Body, Frame, Joint, TrackingState};
 use pointpath::hand::gesture::Gesture;
-use pointpath::hand::palm::Circle;
-use pointpath::hand::{HandDetection, HandSource, Tip};
+use pointpath::hand::{HandDetection, HandSource};
 use pointpath::teach::run::{TeachOptions, TeachResult, Teacher};
 use pointpath::teach::{Action, Mode, StateMachine, TeachParams};
 use std::collections::BTreeMap;
@@ -44,33 +43,7 @@ fn frame(i: u32, up: bool) -> Frame {
 }
 
 fn hand(g: Option<Gesture>, cx: f64) -> HandDetection {
-    let tips = match g {
-        Some(Gesture::Point) => vec![Tip {
-            px: [cx + 30.0, 100.0],
-            p: [0.0, 0.0, 1.5],
-            angle_deg: 30.0,
-        }],
-        _ => Vec::new(),
-    };
-    HandDetection {
-        source: HandSource::Right,
-        palm: Circle {
-            cx,
-            cy: 100.0,
-            r: 20.0,
-        },
-        palm_p: [0.0, 0.0, 1.5],
-        palm_r_m: 0.04,
-        pointing: tips.first().copied(),
-        tips,
-        raw: g,
-        pointed_px: None,
-        ray_from: [0.0, 0.0, 1.5],
-        wrist_dir: [0.0, -1.0],
-        contour: Vec::new(),
-        candidates: Vec::new(),
-        pixels: Vec::new(),
-    }
+    HandDetection::synthetic(HandSource::Right, g, cx)
 }
 
 fn run(
@@ -91,15 +64,16 @@ fn run(
 }
 
 #[test]
-fn safety_gate_pauses_at_once_and_resumes_after_the_debounce() {
+fn safety_gate_pauses_within_three_frames_and_resumes_after_the_debounce() {
     let mut sm = StateMachine::new(TeachParams::default());
     let mut i = 0;
     assert!(run(&mut sm, 20, false, Some(Gesture::Point), 200.0, &mut i).is_empty());
     assert!(sm.paused);
     // Pointing and confirming while the hands are down does nothing.
     assert!(run(&mut sm, 10, false, Some(Gesture::Fist), 200.0, &mut i).is_empty());
-    // Hands up: input counts only after the gate's debounce.
-    run(&mut sm, 4, true, Some(Gesture::Point), 200.0, &mut i);
+    // Hands up: input counts only after the gate's debounce (5 frames), counted from the frame
+    // the median of the last 5 readings is up (the third).
+    run(&mut sm, 6, true, Some(Gesture::Point), 200.0, &mut i);
     assert!(sm.paused);
     run(&mut sm, 1, true, Some(Gesture::Point), 200.0, &mut i);
     assert!(!sm.paused);
@@ -109,8 +83,11 @@ fn safety_gate_pauses_at_once_and_resumes_after_the_debounce() {
     // Rock undoes.
     let a = run(&mut sm, 6, true, Some(Gesture::Rock), 200.0, &mut i);
     assert_eq!(a, vec![Action::UndoPlane]);
-    // A hand drops: paused immediately, no events until it is up again.
+    // A hand drops: paused on the third frame (the gate's median of 5 frames, which a single
+    // frame of joint jitter does not move), no events until it is up again.
     let before = sm.events.len();
+    run(&mut sm, 2, false, Some(Gesture::Point), 200.0, &mut i);
+    assert!(!sm.paused);
     run(&mut sm, 1, false, Some(Gesture::Point), 200.0, &mut i);
     assert!(sm.paused);
     assert_eq!(sm.events.last().unwrap().kind, "paused");

@@ -98,6 +98,16 @@ impl Debouncer {
         }
     }
 
+    /// A debouncer that already publishes `g`, as if it had seen `m` frames of it.
+    pub fn holding(m: usize, g: Gesture) -> Self {
+        Debouncer {
+            m: m.max(1),
+            candidate: Some(g),
+            run: m.max(1),
+            published: Some(g),
+        }
+    }
+
     /// Feeds one frame's raw gesture (`None`: no hand); returns the published gesture.
     pub fn push(&mut self, raw: Option<Gesture>) -> Option<Gesture> {
         if raw == self.candidate {

@@ -157,6 +157,42 @@ pub struct HandDetection {
     pub pixels: Vec<u32>,
 }
 
+impl HandDetection {
+    /// A detection made up for tests of what consumes detections (the state machine, hand
+    /// selection): a 20 px palm at (`palm_cx`, 100) px, 1.5 m away, showing `raw`; a `point`
+    /// has one fingertip 30 px right of the palm.
+    #[doc(hidden)]
+    pub fn synthetic(source: HandSource, raw: Option<Gesture>, palm_cx: f64) -> Self {
+        let tips = match raw {
+            Some(Gesture::Point) => vec![Tip {
+                px: [palm_cx + 30.0, 100.0],
+                p: [0.0, 0.0, 1.5],
+                angle_deg: 30.0,
+            }],
+            _ => Vec::new(),
+        };
+        HandDetection {
+            source,
+            palm: Circle {
+                cx: palm_cx,
+                cy: 100.0,
+                r: 20.0,
+            },
+            palm_p: [0.0, 0.0, 1.5],
+            palm_r_m: 0.04,
+            pointing: tips.first().copied(),
+            tips,
+            raw,
+            pointed_px: None,
+            ray_from: [0.0, 0.0, 1.5],
+            wrist_dir: [0.0, -1.0],
+            contour: Vec::new(),
+            candidates: Vec::new(),
+            pixels: Vec::new(),
+        }
+    }
+}
+
 /// A hand's pixels lie within this distance of its palm centre, metres: the longest hands
 /// (21 cm) reach about 13 cm from the palm centre to the fingertip; beyond is the forearm or
 /// whatever the mask merged with.

@@ -116,28 +116,9 @@ impl HandSelector {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::hand::palm::Circle;
 
     fn det(source: HandSource, g: Option<Gesture>) -> HandDetection {
-        HandDetection {
-            source,
-            palm: Circle {
-                cx: 100.0,
-                cy: 100.0,
-                r: 20.0,
-            },
-            palm_p: [0.0, 0.0, 1.5],
-            palm_r_m: 0.04,
-            tips: Vec::new(),
-            raw: g,
-            pointing: None,
-            pointed_px: None,
-            ray_from: [0.0, 0.0, 1.5],
-            wrist_dir: [0.0, -1.0],
-            contour: Vec::new(),
-            candidates: Vec::new(),
-            pixels: Vec::new(),
-        }
+        HandDetection::synthetic(source, g, 100.0)
     }
 
     /// Feeds `n` frames of (right, left) raw gestures; the source followed after the last.

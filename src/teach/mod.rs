@@ -86,6 +86,16 @@ impl Default for TeachParams {
     }
 }
 
+/// How long a pointing survives a pause that the tracker caused (a gate joint lost or inferred
+/// too long, no body), from the pause to the gate opening again: 1 s. The Kinect loses a joint
+/// for a fraction of a second when it is briefly occluded, and an operator who holds the point
+/// and then closes the hand has done nothing wrong; without this the confirmation that follows
+/// such a hiccup is lost silently. Nothing counts during the pause; the pointing's tips are
+/// those seen while the gate was open, and the confirming fist must still be debounced after it
+/// opens. A pause the operator causes (a hand below the navel, the display's pause) forgets the
+/// pointing, as does any longer pause.
+pub const KEEP_POINTING_MS: f64 = 1000.0;
+
 /// Default grace for inferred gate joints: 10 frames, a third of a second at 30 frames/s.
 pub const INFERRED_GRACE_FRAMES: usize = 10;
 
@@ -122,11 +132,18 @@ pub const GATE_JOINTS: [&str; 5] = [
 ];
 
 /// Heights of both hands above the navel (SpineMid) along the spine, metres (positive: above),
-/// from tracked or inferred joints; `None` without the joints the gate needs.
+/// from tracked or inferred joints; `None` without the joints the gate needs. The spine's
+/// direction is taken from SpineBase to SpineShoulder, or from the navel to whichever of the two
+/// is tracked when the other is only inferred: an inferred joint is the tracker's guess,
+/// centimetres off, and 4 cm across a 0.5 m spine tilts it by 5°, which moves a hand held 0.4 m
+/// to the side of the navel by 3 cm in height.
 pub fn hand_heights(b: &Body) -> Option<[f64; 2]> {
     let j = |n: &str| b.tracked(n).map(|j| nalgebra::Vector3::from(j.p));
+    let sure = |n: &str| b.joints.get(n).map(|j| j.state) == Some(TrackingState::Tracked);
     let mid = j("SpineMid")?;
     let up = match (j("SpineBase"), j("SpineShoulder")) {
+        (Some(_), Some(sh)) if sure("SpineShoulder") && !sure("SpineBase") => sh - mid,
+        (Some(base), Some(_)) if sure("SpineBase") && !sure("SpineShoulder") => mid - base,
         (Some(base), Some(sh)) => sh - base,
         (None, Some(sh)) => sh - mid,
         (Some(base), None) => mid - base,
@@ -151,18 +168,68 @@ pub fn hands_up(b: &Body) -> Option<bool> {
 /// below the navel (hysteresis), and as up again only above it (and after the gate's debounce).
 pub const GATE_HYSTERESIS_M: f64 = 0.03;
 
+/// The gate compares each hand's height with the navel's as the median of the last this many
+/// frames' readings (fewer right after a pause). A Kinect v2 hand joint jitters by centimetres
+/// frame to frame (σ 1–4 cm, Otte et al., PLoS ONE 2016), so a single frame's reading would
+/// pause a hand held a hand's width above the navel now and then; the median of 5 removes
+/// single- and two-frame outliers at the cost of at most 2 frames (67 ms at 30 frames/s) before
+/// a hand that really drops pauses the engine (a confirmation takes longer: the debounce).
+/// While the robot jogs there is no median: it stops on the first frame a hand reads low.
+pub const GATE_MEDIAN_FRAMES: usize = 5;
+
 /// The skeleton side of the safety gate: which joints it can trust in this frame.
 #[derive(Clone, Debug, Default)]
 pub struct Gate {
     /// Consecutive frames each of [`GATE_JOINTS`] has been only inferred.
     inferred_run: [usize; 5],
+    /// The last [`GATE_MEDIAN_FRAMES`] readings of both hands' heights, newest last; emptied
+    /// whenever a reading fails.
+    recent: std::collections::VecDeque<[f64; 2]>,
 }
 
 impl Gate {
-    /// The hands' heights above the navel, or why the gate cannot tell (then it must pause):
-    /// no body, a joint it needs missing or not tracked, or inferred for more than `grace`
-    /// frames.
-    pub fn read(&mut self, body: Option<&Body>, grace: usize) -> Result<[f64; 2], String> {
+    /// The hands' heights above the navel (each the median of the last
+    /// [`GATE_MEDIAN_FRAMES`] readings, or this frame's alone when `raw`), or why the gate cannot
+    /// tell (then it must pause): no body, a joint it needs missing or not tracked, or inferred
+    /// for more than `grace` frames.
+    pub fn read(
+        &mut self,
+        body: Option<&Body>,
+        grace: usize,
+        raw: bool,
+    ) -> Result<[f64; 2], String> {
+        let r = self.read_frame(body, grace);
+        match r {
+            Ok(h) if raw => {
+                self.recent.clear();
+                Ok(h)
+            }
+            Ok(h) => {
+                if self.recent.len() == GATE_MEDIAN_FRAMES {
+                    self.recent.pop_front();
+                }
+                self.recent.push_back(h);
+                let med = |k: usize| {
+                    let mut v = [0.0; GATE_MEDIAN_FRAMES];
+                    let n = self.recent.len();
+                    for (d, h) in v.iter_mut().zip(&self.recent) {
+                        *d = h[k];
+                    }
+                    v[..n].sort_by(f64::total_cmp);
+                    // The lower middle for an even count: the gate leans to pausing.
+                    v[(n - 1) / 2]
+                };
+                Ok([med(0), med(1)])
+            }
+            Err(e) => {
+                self.recent.clear();
+                Err(e)
+            }
+        }
+    }
+
+    /// One frame's reading, unfiltered.
+    fn read_frame(&mut self, body: Option<&Body>, grace: usize) -> Result<[f64; 2], String> {
         let Some(b) = body else {
             self.inferred_run = [0; 5];
             return Err("no body is tracked".into());
@@ -217,6 +284,12 @@ pub struct StateMachine {
     /// published, newest last, at most [`TIP_HISTORY`].
     tips: std::collections::VecDeque<([f64; 2], [f64; 3], [f64; 3])>,
     jogging: bool,
+    /// The pointing (its tips, and when the pause began, ms) that a tracking loss interrupted:
+    /// restored if the gate opens again within [`KEEP_POINTING_MS`].
+    kept: Option<(
+        std::collections::VecDeque<([f64; 2], [f64; 3], [f64; 3])>,
+        f64,
+    )>,
     pub planes_saved: usize,
     pub events: Vec<Event>,
 }
@@ -239,6 +312,7 @@ impl StateMachine {
             last: None,
             tips: std::collections::VecDeque::new(),
             jogging: false,
+            kept: None,
             planes_saved: 0,
             events: Vec::new(),
         }
@@ -288,6 +362,8 @@ impl StateMachine {
         let mut actions = Vec::new();
         // Input counts while both hands are above the navel; the gate fails closed: a skeleton
         // it cannot read pauses exactly like a dropped hand.
+        // Whether the pause (if any) is the tracker's: a joint lost or long inferred, no body.
+        let mut tracking_loss = false;
         let verdict: Result<(), String> = match self.p.gate {
             _ if self.operator_pause => {
                 Err("paused from the display (space); space again resumes".into())
@@ -295,7 +371,9 @@ impl StateMachine {
             GateMode::Off => Ok(()),
             GateMode::Skeleton => self
                 .gate
-                .read(frame.bodies.first(), self.p.inferred_grace)
+                // A robot in motion stops on the first frame a hand is seen below the navel.
+                .read(frame.bodies.first(), self.p.inferred_grace, self.jogging)
+                .inspect_err(|_| tracking_loss = true)
                 .and_then(|[r, l]| {
                     let limit = if self.paused { 0.0 } else { -GATE_HYSTERESIS_M };
                     match (r > limit, l > limit) {
@@ -314,7 +392,22 @@ impl StateMachine {
                     self.jogging = false;
                     actions.push(Action::Stop);
                 }
+                // A pointing held when the tracker hiccups is kept for the confirmation.
+                let pointing = self.last == Some(Gesture::Point)
+                    && self.mode == Mode::TeachPoints
+                    && !self.menu_open
+                    && !self.tips.is_empty();
+                self.kept =
+                    (tracking_loss && pointing).then(|| (std::mem::take(&mut self.tips), t));
                 self.event(t, "paused", serde_json::json!({ "reason": reason }));
+            }
+            if !tracking_loss
+                || self
+                    .kept
+                    .as_ref()
+                    .is_some_and(|(_, t0)| t - t0 > KEEP_POINTING_MS)
+            {
+                self.kept = None;
             }
             self.pause_reason = Some(reason);
             // Nothing counts while paused: the gesture history restarts when the hands come up.
@@ -330,7 +423,19 @@ impl StateMachine {
             }
             self.paused = false;
             self.pause_reason = None;
-            self.event(t, "resumed", serde_json::json!({"mode": self.mode}));
+            match self.kept.take() {
+                Some((tips, t0)) if t - t0 <= KEEP_POINTING_MS => {
+                    self.tips = tips;
+                    self.last = Some(Gesture::Point);
+                    self.deb = Debouncer::holding(self.p.debounce, Gesture::Point);
+                    self.event(
+                        t,
+                        "resumed",
+                        serde_json::json!({"mode": self.mode, "kept_pointing": true}),
+                    );
+                }
+                _ => self.event(t, "resumed", serde_json::json!({"mode": self.mode})),
+            }
         }
         let g = self.deb.push(hand.and_then(|h| h.raw));
         if g != self.last && g == Some(Gesture::Point) {
