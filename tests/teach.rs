@@ -120,6 +120,48 @@ fn the_frame_that_publishes_point_gives_the_seed() {
     assert!(!sm.events.iter().any(|e| e.kind == "confirm_ignored"));
 }
 
+/// A hold of 15 pointing frames whose finger axes scatter by 3° (σ per axis: a median of 3.5°
+/// off, as fitted finger axes are on randomized teach-ins) around the true direction, two of them
+/// palm fallbacks 14° off: the confirmed ray runs within 2.5° of the truth (the mean of 12
+/// agreeing frames has σ 0.9° per axis; 2.5° is about 3σ of its radial error), where the medoid
+/// frame's own axis (the ray before) was 5° off.
+#[test]
+fn the_confirmed_ray_is_the_holds_mean_direction_not_one_frames() {
+    let mut rng = pointpath::rng::Rng::new(&[21]);
+    let truth = nalgebra::Vector3::new(-0.3, 0.7, 0.6).normalize();
+    let e1 = truth.cross(&nalgebra::Vector3::x()).normalize();
+    let e2 = truth.cross(&e1);
+    let tip = nalgebra::Vector3::new(0.1, -0.05, 1.9);
+    let angle = |a: nalgebra::Vector3<f64>| a.normalize().dot(&truth).clamp(-1.0, 1.0).acos();
+    let mut tips = std::collections::VecDeque::new();
+    for i in 0..15 {
+        let s = 3f64.to_radians();
+        let mut d = truth + e1 * rng.normal() * s + e2 * rng.normal() * s;
+        if i % 7 == 3 {
+            d = truth + e1 * 14f64.to_radians().tan();
+        }
+        // The tips themselves jitter by 2 mm; the medoid tip is one of them.
+        let t = tip + nalgebra::Vector3::new(rng.normal(), rng.normal(), rng.normal()) * 0.002;
+        let from = t - d.normalize() * 0.05;
+        tips.push_back(([0.0, 0.0], [t.x, t.y, t.z], [from.x, from.y, from.z]));
+    }
+    // The medoid frame is the one the old rule took whole; make it one 5° off to show the gain.
+    let (_, mt, _) = pointpath::teach::steady_tip(&tips).unwrap();
+    let k = tips.iter().position(|t| t.1 == mt).unwrap();
+    let off = (truth + e2 * 5f64.to_radians().tan()).normalize();
+    let from = nalgebra::Vector3::from(mt) - off * 0.05;
+    tips[k].2 = [from.x, from.y, from.z];
+    let (_, t, f) = pointpath::teach::steady_tip(&tips).unwrap();
+    assert_eq!(t, mt, "the tip is still the medoid");
+    let got = angle(nalgebra::Vector3::from(t) - nalgebra::Vector3::from(f)).to_degrees();
+    assert!(got < 2.5, "the confirmed ray is {got:.2}° off");
+    let one = angle(off).to_degrees();
+    assert!(
+        one > 4.5,
+        "the medoid frame alone is {one:.2}° off: the test measures nothing"
+    );
+}
+
 #[test]
 fn menu_selects_a_tile_by_hand_position_and_fist_confirms() {
     let mut sm = StateMachine::new(TeachParams::default());

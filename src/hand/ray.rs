@@ -46,20 +46,27 @@ pub const FINGER_AXIS_M: f64 = 0.055;
 /// palm → tip direction. The palm centre lies 2–3 cm beside the index finger's base, so the
 /// palm → tip ray is off the finger's direction by 10–15° (12° median on randomized scenes).
 pub fn finger_axis(points: &[[f64; 3]], tip: [f64; 3], palm: [f64; 3]) -> Option<[f64; 3]> {
-    let near: Vec<nalgebra::Vector3<f64>> = points
-        .iter()
-        .map(|p| nalgebra::Vector3::from(*p))
-        .filter(|p| (p - nalgebra::Vector3::from(tip)).norm() <= FINGER_AXIS_M)
-        .collect();
-    if near.len() < 12 {
+    // One pass, no allocation: the count, sum and second moments of the points near the tip,
+    // taken about the tip (they lie within FINGER_AXIS_M of it, so no precision is lost).
+    let t = nalgebra::Vector3::from(tip);
+    let (mut n, mut sum, mut m2) = (
+        0usize,
+        nalgebra::Vector3::zeros(),
+        nalgebra::Matrix3::zeros(),
+    );
+    for p in points {
+        let d = nalgebra::Vector3::from(*p) - t;
+        if d.norm() <= FINGER_AXIS_M {
+            n += 1;
+            sum += d;
+            m2 += d * d.transpose();
+        }
+    }
+    if n < 12 {
         return None;
     }
-    let c = near.iter().sum::<nalgebra::Vector3<f64>>() / near.len() as f64;
-    let cov = near
-        .iter()
-        .map(|p| (p - c) * (p - c).transpose())
-        .sum::<nalgebra::Matrix3<f64>>()
-        / near.len() as f64;
+    let c = sum / n as f64;
+    let cov = m2 / n as f64 - c * c.transpose();
     let e = cov.symmetric_eigen();
     let mut order = [0usize, 1, 2];
     order.sort_by(|&a, &b| e.eigenvalues[b].total_cmp(&e.eigenvalues[a]));
@@ -68,7 +75,7 @@ pub fn finger_axis(points: &[[f64; 3]], tip: [f64; 3], palm: [f64; 3]) -> Option
         return None;
     }
     let mut a = e.eigenvectors.column(order[0]).into_owned();
-    let to_tip = nalgebra::Vector3::from(tip) - nalgebra::Vector3::from(palm);
+    let to_tip = t - nalgebra::Vector3::from(palm);
     if a.dot(&to_tip) < 0.0 {
         a = -a;
     }

@@ -563,17 +563,47 @@ pub const TIP_HISTORY: usize = 15;
 /// others) of the last [`TIP_HISTORY`] pointing frames. The frames as the hand closes into the
 /// confirming fist still read `point` for a few frames with the tip on a curling finger or a
 /// knuckle; the medoid is one of the steady frames while they are the majority.
+///
+/// Its ray (`ray_from`, behind the tip) runs along the mean of the frames' pointing directions
+/// within [`RAY_AGREE_DEG`] of their medoid direction, not along that one frame's: a finger's
+/// axis fitted to one frame's pixels is off by 3–5° (median on randomized teach-ins; the noise of
+/// a few dozen finger pixels), the mean of a hold's 15 by about 1°, and hovering 20 cm from a
+/// face seen at a grazing angle, 4° moves the ray's hit by centimetres along the face.
 pub fn steady_tip(
     tips: &std::collections::VecDeque<([f64; 2], [f64; 3], [f64; 3])>,
 ) -> Option<([f64; 2], [f64; 3], [f64; 3])> {
-    let d = |a: [f64; 3], b: [f64; 3]| {
-        ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
+    let v = |a: [f64; 3]| nalgebra::Vector3::from(a);
+    let cost = |t: &([f64; 2], [f64; 3], [f64; 3])| {
+        tips.iter().map(|u| (v(t.1) - v(u.1)).norm()).sum::<f64>()
     };
-    let cost = |t: &([f64; 2], [f64; 3], [f64; 3])| tips.iter().map(|u| d(t.1, u.1)).sum::<f64>();
-    tips.iter()
+    let (px, tip, from) = tips
+        .iter()
         .copied()
-        .min_by(|a, b| cost(a).total_cmp(&cost(b)))
+        .min_by(|a, b| cost(a).total_cmp(&cost(b)))?;
+    let len = (v(tip) - v(from)).norm();
+    let dirs: Vec<nalgebra::Vector3<f64>> = tips
+        .iter()
+        .filter_map(|t| (v(t.1) - v(t.2)).try_normalize(1e-4))
+        .collect();
+    let spread = |d: &nalgebra::Vector3<f64>| dirs.iter().map(|e| 1.0 - d.dot(e)).sum::<f64>();
+    let Some(mid) = dirs.iter().min_by(|a, b| spread(a).total_cmp(&spread(b))) else {
+        return Some((px, tip, from));
+    };
+    let agree = RAY_AGREE_DEG.to_radians().cos();
+    let mean = dirs
+        .iter()
+        .filter(|d| d.dot(mid) >= agree)
+        .sum::<nalgebra::Vector3<f64>>()
+        .try_normalize(1e-9)
+        .unwrap_or(*mid);
+    let from = v(tip) - mean * len;
+    Some((px, tip, [from.x, from.y, from.z]))
 }
+
+/// Pointing directions further than this from a hold's medoid direction are outliers (a frame
+/// whose finger axis did not fit and fell back to the palm centre, 10–15° off; a curling
+/// finger) and stay out of its mean, degrees.
+pub const RAY_AGREE_DEG: f64 = 8.0;
 
 /// The hand's in-image direction (palm centre → pointing tip, or the wrist axis), radians.
 pub fn hand_angle(h: &HandDetection) -> f64 {
