@@ -280,16 +280,13 @@ pub struct StateMachine {
     menu_tile: usize,
     deb: Debouncer,
     last: Option<Gesture>,
-    /// The pointing tips (pixel, 3D tip, palm) of the frames that read `point` while `point` was
-    /// published, newest last, at most [`TIP_HISTORY`].
-    tips: std::collections::VecDeque<([f64; 2], [f64; 3], [f64; 3])>,
+    /// The pointing tips (see [`PointingTips`]) of the frames that read `point` while `point`
+    /// was published, newest last, at most [`TIP_HISTORY`].
+    tips: PointingTips,
     jogging: bool,
     /// The pointing (its tips, and when the pause began, ms) that a tracking loss interrupted:
     /// restored if the gate opens again within [`KEEP_POINTING_MS`].
-    kept: Option<(
-        std::collections::VecDeque<([f64; 2], [f64; 3], [f64; 3])>,
-        f64,
-    )>,
+    kept: Option<(PointingTips, f64)>,
     pub planes_saved: usize,
     pub events: Vec<Event>,
 }
@@ -556,6 +553,10 @@ impl StateMachine {
     }
 }
 
+/// A pointing's frames, oldest first: each frame's fingertip pixel, its 3D tip and the ray's
+/// origin behind the tip (metres, camera frame).
+pub type PointingTips = std::collections::VecDeque<([f64; 2], [f64; 3], [f64; 3])>;
+
 /// Pointing frames kept for the seed (0.5 s at 30 frames/s).
 pub const TIP_HISTORY: usize = 15;
 
@@ -569,9 +570,7 @@ pub const TIP_HISTORY: usize = 15;
 /// axis fitted to one frame's pixels is off by 3–5° (median on randomized teach-ins; the noise of
 /// a few dozen finger pixels), the mean of a hold's 15 by about 1°, and hovering 20 cm from a
 /// face seen at a grazing angle, 4° moves the ray's hit by centimetres along the face.
-pub fn steady_tip(
-    tips: &std::collections::VecDeque<([f64; 2], [f64; 3], [f64; 3])>,
-) -> Option<([f64; 2], [f64; 3], [f64; 3])> {
+pub fn steady_tip(tips: &PointingTips) -> Option<([f64; 2], [f64; 3], [f64; 3])> {
     let v = |a: [f64; 3]| nalgebra::Vector3::from(a);
     let cost = |t: &([f64; 2], [f64; 3], [f64; 3])| {
         tips.iter().map(|u| (v(t.1) - v(u.1)).norm()).sum::<f64>()
