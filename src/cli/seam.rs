@@ -17,7 +17,7 @@ pub const SEAM_SCENES: [&str; 5] = [
 /// (box_corner has no operator).
 pub const POINTING_SEAM_SCENES: [&str; 4] = ["tray", "tray_aluminium", "box_lid", "l_bracket"];
 
-/// The scene specs (`NAME[/MATERIAL][@SENSOR]`, see [`crate::eval::seams::scene_variant`]) for
+/// The scene specs (`NAME[/MATERIAL][@SENSOR]`, see [`crate::scene::record::variant`]) for
 /// `eval seams`: each scene (default: every seam scene) in each material and under each sensor
 /// model named (none named: the scene's own); `all` names every preset or model. With
 /// `pointing`, the default scenes are those with an operator.

@@ -154,14 +154,9 @@ pub fn teach(
     from_edge_results(mode, &refs).ok_or_else(|| "no edges".into())
 }
 
-/// A built-in scene by spec `NAME[/MATERIAL][@SENSOR]` ([`crate::scene::record::variant`]).
-pub fn scene_variant(spec: &str) -> Result<Scene, String> {
-    crate::scene::record::variant(spec).map_err(|e| e.to_string())
-}
-
 /// The scene of spec `name` and its true seam; an error when it has none.
 fn seam_scene(name: &str) -> Result<(Scene, Seam), String> {
-    let scene = scene_variant(name)?;
+    let scene = crate::scene::record::variant(name).map_err(|e| e.to_string())?;
     let truth = scene
         .true_seam()
         .ok_or_else(|| format!("{name}: not a seam scene (it needs three or more teach faces)"))?;
@@ -169,7 +164,7 @@ fn seam_scene(name: &str) -> Result<(Scene, Seam), String> {
 }
 
 /// Runs `attempts` renders (noise seed 1000 + attempt) of each scene (a spec of
-/// [`scene_variant`]).
+/// [`crate::scene::record::variant`]).
 pub fn run(
     scenes: &[&str],
     attempts: usize,
