@@ -205,7 +205,12 @@ fn real_kinect_v1_box_on_carpet() {
 
 /// A literal normal frame from a depth function z(u, v) (metres), normals by finite differences.
 fn literal(w: u32, h: u32, z: impl Fn(f64, f64) -> f64) -> NormalFrame {
-    let k = Intrinsics::centred(w, h, 200.0);
+    literal_f(w, h, 200.0, z)
+}
+
+/// [`literal`] with focal length `f` (pixels).
+fn literal_f(w: u32, h: u32, f: f64, z: impl Fn(f64, f64) -> f64) -> NormalFrame {
+    let k = Intrinsics::centred(w, h, f);
     let depth: Vec<u16> = (0..k.len())
         .map(|i| {
             (z((i % w as usize) as f64, (i / w as usize) as f64) * 1000.0)
@@ -316,4 +321,103 @@ fn edge_cli_rejects_all_zero_depth() {
     .err()
     .unwrap();
     assert!(e.to_string().contains("every depth sample is 0"), "{e}");
+}
+
+/// A box face standing on a bench, seen from 1.5 m with the bench at a grazing angle, as a
+/// literal frame (320 × 280, f = 300: 5 mm per pixel at the face): the face is the plane
+/// z = 1.5 m for x in [-0.25, 0.1013] and y in [0.2, 0.5] (camera frame, y down), the bench the
+/// plane y = 0.5 up to z = 2.5 m, a wall at 2.5 m behind both. The concave edge runs along
+/// y = 0.5, z = 1.5 between the face's two ends. `flying` changes the pixels just beyond the
+/// face's right end, within 3 pixels of it; `holes` drops the pixels within 2 rows of the
+/// contact along the face's last 4 cm (a contact's shadow), which stops a walk along the line
+/// itself 8 pixels short of the end.
+fn face_on_bench(flying: impl Fn(u32, u32) -> Option<f64>, holes: bool) -> NormalFrame {
+    let (w, h, f) = (320u32, 280u32, 300.0);
+    let (cx, cy) = ((w as f64 - 1.0) / 2.0, (h as f64 - 1.0) / 2.0);
+    literal_f(w, h, f, |u, v| {
+        let (dx, dy) = ((u - cx) / f, (v - cy) / f);
+        let face_x = 1.5 * dx;
+        let face_y = 1.5 * dy;
+        if holes && (v - (cy + f / 3.0)).abs() <= 2.0 && (0.06..=FACE_END_X).contains(&face_x) {
+            return 0.0;
+        }
+        if (0.2..=0.5).contains(&face_y) && face_x > FACE_END_X && face_x <= FACE_END_X + 0.015 {
+            if let Some(z) = flying(u as u32, v as u32) {
+                return z;
+            }
+        }
+        let mut z: f64 = 2.5;
+        if (-0.25..=FACE_END_X).contains(&face_x) && (0.2..=0.5).contains(&face_y) {
+            z = z.min(1.5);
+        }
+        if dy > 0.0 && 0.5 / dy <= 2.5 {
+            z = z.min(0.5 / dy);
+        }
+        z
+    })
+}
+const FACE_END_X: f64 = 0.1013;
+
+/// The accurate variant's ends at a concave face–bench edge, clean and with random flying pixels
+/// beyond the face's end, a third of them lying on the face's plane (as happens where a face is
+/// seen at a grazing angle: its plane passes close to a long stretch of each viewing ray), with
+/// a shadow at the contact near that end so that the walk along the line cannot refine it. The
+/// clean ends are within half a pixel of truth (the end is put half a pixel beyond the face's
+/// last pixel, so that is the rounding); the flying pixels may not move the right end by more
+/// than a pixel (5 mm): the end read from the face's pixels beside the line takes a step as the
+/// face's only where most of its pixels are on it, where reading every pixel within the plane's
+/// tolerance took the on-plane flying ones for the face and ran up to 3 pixels on.
+#[test]
+fn concave_ends_hold_against_flying_pixels_on_the_faces_plane() {
+    let gp = GrowParams::default();
+    let ep = EdgeParams::default();
+    let truth = [[-0.25, 0.5, 1.5], [FACE_END_X, 0.5, 1.5]];
+    // SplitMix64 of the pixel index: a uniform number in [0, 1) per pixel.
+    let hash = |u: u32, v: u32| {
+        let mut x = (v as u64 * 100_003 + u as u64).wrapping_add(0x9e3779b97f4a7c15);
+        x = (x ^ (x >> 30)).wrapping_mul(0xbf58476d1ce4e5b9);
+        x = (x ^ (x >> 27)).wrapping_mul(0x94d049bb133111eb);
+        x ^= x >> 31;
+        (x >> 11) as f64 / (1u64 << 53) as f64
+    };
+    let clean = face_on_bench(|_, _| None, false);
+    let noisy = face_on_bench(
+        |u, v| {
+            let r = hash(u, v);
+            Some(if r < 0.35 {
+                1.5
+            } else {
+                1.5 + (r - 0.35) / 0.65
+            })
+        },
+        true,
+    );
+    for (nf, bound_mm, what) in [(&clean, 2.6, "clean"), (&noisy, 5.0, "flying pixels")] {
+        let (e, _) = edge_from_seeds(
+            nf,
+            [(140, 210), (140, 260)],
+            Grower::Parallel,
+            &gp,
+            &ep,
+            None,
+        )
+        .unwrap_or_else(|e| panic!("{what}: {e}"));
+        let s = e.accurate;
+        let (left, right) = if s.start[0] < s.end[0] {
+            (s.start, s.end)
+        } else {
+            (s.end, s.start)
+        };
+        for (got, want, end) in [(left, truth[0], "left"), (right, truth[1], "right")] {
+            let err = (0..3)
+                .map(|c| (got[c] - want[c]).powi(2))
+                .sum::<f64>()
+                .sqrt()
+                * 1000.0;
+            assert!(
+                err <= bound_mm,
+                "{what}: the {end} end is {err:.1} mm off ({got:?}, truth {want:?})"
+            );
+        }
+    }
 }

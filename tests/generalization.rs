@@ -8,8 +8,9 @@ use pointpath::plane::Grower;
 use std::path::PathBuf;
 
 /// `pointpath eval edges` on the 24 real boxes: every edge found, the accurate variant within
-/// bounds set about 1.5–2× above what it measures (line 0.91 / 1.61 mm, ends 3.5 / 7.7 mm,
-/// overlap 0.96 median; README), so that a regression of the real-data figures fails here.
+/// bounds set about 1.5–2× above what it measures (line 0.91 / 1.58 mm, ends 2.3 / 4.6 mm,
+/// overlap 0.967 median; README), and the overlap at the target, so that a regression
+/// of the real-data figures fails here.
 #[test]
 fn real_boxes_edges_and_ends_stay_within_bounds() {
     let path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
@@ -41,11 +42,11 @@ fn real_boxes_edges_and_ends_stay_within_bounds() {
         acc.line_mm
     );
     assert!(
-        acc.along_mm[0] < 6.0 && acc.along_mm[1] < 12.0,
+        acc.along_mm[0] < 4.5 && acc.along_mm[1] < 9.0,
         "ends mm {:?}",
         acc.along_mm
     );
-    assert!(acc.overlap > 0.92, "overlap {}", acc.overlap);
+    assert!(acc.overlap >= 0.94, "overlap {}", acc.overlap);
     assert!(acc.normal_deg[0] < 0.5, "normals {:?}", acc.normal_deg);
 }
 

@@ -68,9 +68,21 @@ pub fn support_end(nf: &NormalFrame, l: &Line, t0: f64, sign: f64, hint: f64) ->
 /// time-of-flight pixel straddling a silhouette reports a blend of foreground and background
 /// depth, weighted by how much of it each covers, so the coverage is
 /// α = (z_bg − z_mixed) / (z_bg − z_fg). Returns α times one pixel's length along the line, or
-/// `None` when there is no discontinuity (a receding side face changes depth smoothly).
-pub fn silhouette_extension(nf: &NormalFrame, l: &Line, t_end: f64, sign: f64) -> Option<f64> {
+/// `None` when there is no discontinuity (a receding side face changes depth smoothly). The
+/// samples run along the line moved by `off` (metres, camera frame): zero for the line itself,
+/// or a step into a face to read that face's own silhouette beside the line.
+pub fn silhouette_extension(
+    nf: &NormalFrame,
+    l: &Line,
+    off: [f64; 3],
+    t_end: f64,
+    sign: f64,
+) -> Option<f64> {
     let (w, h) = (nf.k.width as i64, nf.k.height as i64);
+    let l = &Line {
+        point: arr(v(l.point) + v(off)),
+        direction: l.direction,
+    };
     let e = l.at(t_end);
     let pe = nf.k.project(e)?;
     let p2 = nf.k.project(l.at(t_end + sign * 0.001))?;
@@ -146,11 +158,23 @@ pub fn metres_per_pixel(nf: &NormalFrame, l: &Line, t: f64) -> Option<f64> {
     (px > 1e-6).then(|| 1.0 / px)
 }
 
-/// One face's extent along the edge line: the parameters (along `l`) of its own points next to
-/// the line — valid vertices within `tol` of the face's plane, between `r0` and `r1` metres from
-/// the line into the face (along `into`, the unit in-plane direction away from the line) — as
-/// the contiguous run of them around `t_mid` (gaps up to `gap` metres are bridged: holes and
-/// shadows at a contact). Returns the extreme parameters of the run.
+/// One face's extent along the edge line, read where its own pixels lie beside the line:
+/// parallel lines on the face's plane, `r0` to `r1` metres from the edge line into the face
+/// (along `into`, the unit in-plane direction away from it), are walked outward from `t_mid` in
+/// steps of a millimetre. At each step the pixel under each of the 8 lines' points is
+/// *on the face* when its vertex lies within the tolerance of the plane (`tol`, or more where
+/// the face's own pixels beside the middle of the line scatter more), *off* when it is
+/// measured elsewhere, and *unknown* when it has no depth (a hole, a shadow, a filtered-out
+/// pixel). Only the lines that see the face beside the middle are read. A step supports the
+/// face when two thirds of its measured pixels are on it (or all of the outer half's); the
+/// walk ends after 2.5 pixels of steps that do not support it with measured pixels against
+/// it, or `gap` metres without support (holes and shadows at a contact are bridged, a face
+/// that ends against another surface is not). A flying pixel that happens to lie on the
+/// plane beside the face's end (likely when the face is seen at a grazing angle, where a plane
+/// passes close to a long stretch of each viewing ray) is one pixel out of several off ones,
+/// so it does not extend the face. Returns, for each direction, the parameter along `l` of the face's last pixels'
+/// centres (the last supporting step less half a pixel), or `None` when the face is not seen
+/// beside the line within `gap` of `t_mid`.
 #[allow(clippy::too_many_arguments)]
 pub fn face_extent(
     nf: &NormalFrame,
@@ -162,60 +186,164 @@ pub fn face_extent(
     t_mid: f64,
     gap: f64,
 ) -> Option<(f64, f64)> {
-    let (w, h) = (nf.k.width as usize, nf.k.height as usize);
-    let (p0, d, s) = (v(l.point), v(l.direction), v(into));
-    let mut ts: Vec<f64> = Vec::new();
-    for (i, q) in nf.vertices.iter().enumerate() {
-        if q[3] <= 0.0 {
-            continue;
+    const LINES: usize = 8;
+    let step = 0.001;
+    let (w, h) = (nf.k.width as i64, nf.k.height as i64);
+    let (p0, d) = (v(l.point), v(l.direction));
+    let s = v(into);
+    let rs: Vec<f64> = (0..LINES)
+        .map(|k| r0 + (r1 - r0) * (k as f64 + 0.5) / LINES as f64)
+        .collect();
+    // The distance from the plane of the pixel under the point `r` beside the line at `t`;
+    // None where that pixel has no depth.
+    // With it, the pixel's parameter along the line when its vertex lies within 0.75 pixels of
+    // the point (at a grazing view a pixel near the plane can lie far along its ray).
+    let pixel = |t: f64, r: f64| -> Option<(f64, Option<f64>)> {
+        let q = p0 + d * t + s * r;
+        let [u, vv] = nf.k.project(arr(q))?;
+        let (x, y) = (u.round() as i64, vv.round() as i64);
+        if x < 0 || y < 0 || x >= w || y >= h {
+            return None;
         }
-        let x = super::line::vertex(*q);
-        let rel = x - p0;
-        let across = rel.dot(&s);
-        if across < r0 || across > r1 {
-            continue;
+        let vert = nf.vertices[(y * w + x) as usize];
+        if vert[3] <= 0.0 {
+            return None;
         }
-        if plane.dist(arr(x)).abs() > tol {
-            continue;
-        }
-        let _ = (i, w, h);
-        ts.push(rel.dot(&d));
-    }
-    if ts.len() < 5 {
+        let x3 = super::line::vertex(vert);
+        let near = (x3 - q).norm() <= 0.75 * q[2] / nf.k.fx;
+        Some((plane.dist(arr(x3)).abs(), near.then(|| (x3 - p0).dot(&d))))
+    };
+    let dist = |t: f64, r: f64| pixel(t, r).map(|(e, _)| e);
+    // Beside the middle of the edge, where the face surely is: its own scatter about the plane
+    // sets the tolerance (a structured-light sensor's depth steps at a grazing face scatter its
+    // pixels by more than the fit's rms over the whole region says: 4.5 median absolute
+    // distances covers 3σ of Gaussian noise and the whole of a uniform quantisation step), at
+    // least `tol` and at most 3 `tol`; and the lines that see the face there are the ones read
+    // (beyond a narrow face's far side a line sees another surface all along).
+    let near: Vec<f64> = (-20..=20).map(|i| t_mid + i as f64 * step).collect();
+    let mut small: Vec<f64> = near
+        .iter()
+        .flat_map(|&t| rs.iter().filter_map(move |&r| dist(t, r)))
+        .filter(|&e| e < 3.0 * tol)
+        .collect();
+    small.sort_by(|a, b| a.total_cmp(b));
+    let tol = match small.get(small.len() / 2) {
+        Some(&m) => (4.5 * m).clamp(tol, 3.0 * tol),
+        None => tol,
+    };
+    let lines: Vec<f64> = rs
+        .iter()
+        .copied()
+        .filter(|&r| {
+            let on = near
+                .iter()
+                .filter(|&&t| dist(t, r).is_some_and(|e| e <= tol));
+            on.count() * 2 >= near.len()
+        })
+        .collect();
+    if lines.len() < 2 {
         return None;
     }
-    ts.sort_by(|a, b| a.total_cmp(b));
-    // The run around t_mid: from the point nearest to it, outward while the gaps stay small.
-    let start = match ts.binary_search_by(|t| t.total_cmp(&t_mid)) {
-        Ok(i) | Err(i) => i.min(ts.len() - 1),
+    // One step: whether it supports the face, and whether measured pixels speak against it.
+    // Two thirds of the measured pixels under the lines must be on the face, or all of the
+    // outer half's (the lines farther from the edge): next to a concave contact the face's
+    // pixels nearest the edge are the most disturbed (the contact's shadows, multipath, mixed
+    // pixels), and there the face's end can look eaten away near the edge while the face
+    // itself goes on.
+    let outer = lines.len() / 2;
+    // With it, the farthest parameter (in the walk's direction `sign`) of its on-face pixels.
+    let at = |t: f64, sign: f64| -> (bool, bool, Option<f64>) {
+        let (mut on, mut off, mut on_out) = (0usize, 0usize, 0usize);
+        let mut far: Option<f64> = None;
+        for (k, &r) in lines.iter().enumerate() {
+            match pixel(t, r) {
+                Some((e, tp)) if e <= tol => {
+                    on += 1;
+                    on_out += (k >= outer) as usize;
+                    if let Some(tp) = tp {
+                        far = Some(far.map_or(tp, |f| if (tp - f) * sign > 0.0 { tp } else { f }));
+                    }
+                }
+                Some(_) => off += 1,
+                None => {}
+            }
+        }
+        let n_out = lines.len() - outer;
+        let ok = (on >= 2 && on > off) || (on_out >= 2 && 4 * on_out >= 3 * n_out);
+        (ok, !ok && off > 0, far)
     };
-    let (mut lo, mut hi) = (start, start);
-    while lo > 0 && ts[lo] - ts[lo - 1] <= gap {
-        lo -= 1;
-    }
-    while hi + 1 < ts.len() && ts[hi + 1] - ts[hi] <= gap {
-        hi += 1;
-    }
-    Some((ts[lo], ts[hi]))
+    let max_against = 2.5 * metres_per_pixel(nf, l, t_mid)?;
+    // The answer: the farthest on-face pixel of the supporting steps (the caller adds the
+    // face's reach into the next pixel).
+    let walk = |sign: f64| -> Option<f64> {
+        let (mut last, mut since, mut against) = (None::<f64>, 0.0, 0.0);
+        let mut went = 0.0;
+        while went <= 5.0 {
+            let t = t_mid + sign * went;
+            let (ok, no, far) = at(t, sign);
+            if ok {
+                // No farther than the step's own point: a pixel beyond it is not the face's.
+                let f = match far {
+                    Some(f) if (f - t) * sign > 0.0 => t,
+                    Some(f) => f,
+                    None => t - sign * 0.5 * metres_per_pixel(nf, l, t).unwrap_or(0.0),
+                };
+                last = Some(last.map_or(f, |l: f64| if (f - l) * sign > 0.0 { f } else { l }));
+                (since, against) = (0.0, 0.0);
+            } else {
+                since += step;
+                if no {
+                    against += step;
+                }
+                if since > gap || against > max_against {
+                    break;
+                }
+            }
+            went += step;
+        }
+        last
+    };
+    let (lo, hi) = (walk(-1.0)?, walk(1.0)?);
+    (lo < hi).then_some((lo, hi))
 }
 
-/// The in-plane unit direction of `plane` perpendicular to `l` pointing toward `toward` (a point
-/// of the face, e.g. its region's centroid).
-pub fn into_face(plane: &Plane, l: &Line, toward: [f64; 3]) -> [f64; 3] {
-    let s = v(l.direction).cross(&v(plane.normal)).normalize();
-    let s = if (v(toward) - v(l.point)).dot(&s) < 0.0 {
-        -s
-    } else {
-        s
-    };
-    arr(s)
+/// The in-plane unit direction of `plane` perpendicular to `l` into the face of `region`: the
+/// side of the line on which more of the region's pixels lie within `reach` metres of it,
+/// between parameters `span` along it. (Not toward the region's centroid: a bench seen on both
+/// sides of a part and far behind it can have its centroid behind the part's face, on the side
+/// where the bench is hidden next to the line.)
+pub fn into_face(
+    nf: &NormalFrame,
+    region: &Region,
+    plane: &Plane,
+    l: &Line,
+    reach: f64,
+    span: (f64, f64),
+) -> [f64; 3] {
+    let (p0, d) = (v(l.point), v(l.direction));
+    let s = d.cross(&v(plane.normal)).normalize();
+    let mut balance = 0i64;
+    for (i, q) in nf.vertices.iter().enumerate() {
+        if !region.mask[i] || q[3] <= 0.0 {
+            continue;
+        }
+        let rel = super::line::vertex(*q) - p0;
+        let (along, across) = (rel.dot(&d), rel.dot(&s));
+        if along >= span.0 && along <= span.1 && across.abs() <= reach {
+            balance += if across > 0.0 { 1 } else { -1 };
+        }
+    }
+    arr(if balance < 0 { -s } else { s })
 }
 
-/// The accurate variant's ends from the faces' own extent along the line: each face's points
-/// next to the line ([`face_extent`]), 3 to 9 pixels (at least 1.2 to 3.7 cm) from it, beyond
+/// The accurate variant's ends from the faces' own extent along the line: each face's pixels
+/// beside the line ([`face_extent`]), 3 to 9 pixels (at least 1.2 to 3.7 cm) from it, beyond
 /// the crease's mixed pixels, holes and rounded normals; the edge runs where both faces are,
-/// the intersection of the two extents, and each end lies half a pixel beyond its last point
-/// (the face ends somewhere in the next pixel). `None` when a face shows no points there.
+/// the intersection of the two extents, and each end lies half a pixel beyond its last pixel
+/// (the face ends somewhere in the next pixel). Where one face is not seen beside the line at
+/// all (a bench at a grazing angle whose pixels the sensor dropped), the other face's extent
+/// within the edge points' range `pts` (their trimmed extent). `None` when neither face is
+/// seen there.
 #[allow(clippy::too_many_arguments)]
 pub fn extent_ends(
     nf: &NormalFrame,
@@ -225,53 +353,72 @@ pub fn extent_ends(
     pb: &crate::plane::fit::FittedPlane,
     l: &Line,
     t_mid: f64,
+    pts: (f64, f64),
 ) -> Option<(f64, f64)> {
     let z = l.at(t_mid)[2].max(0.1);
     let px = z / nf.k.fx;
     let r0 = (3.0 * px).max(0.012);
     let r1 = r0 + (6.0 * px).max(0.025);
     let gap = (4.0 * px).max(0.015);
+    // Each face seen beside the line: its extent and its direction into the face.
     let mut ext = Vec::with_capacity(2);
     for (region, fp) in [(a, pa), (b, pb)] {
-        let c = super::crease::centroid(nf, &region.mask)?;
-        let into = into_face(&fp.plane, l, c);
+        let into = into_face(nf, region, &fp.plane, l, r1, pts);
         let tol = (3.0 * fp.rms_m).max(0.004);
-        ext.push(face_extent(
-            nf,
-            &fp.plane,
-            l,
-            into,
-            tol,
-            (r0, r1),
-            t_mid,
-            gap,
-        )?);
+        if let Some(e) = face_extent(nf, &fp.plane, l, into, tol, (r0, r1), t_mid, gap) {
+            ext.push((e, into));
+        }
     }
     // Where both faces end together (a corner), the mean of the two ends; where one runs on
-    // beyond the other by more than two pixels (a face against the bench), the shorter.
-    let join = |a: f64, b: f64, shorter: f64| {
-        if (a - b).abs() > 2.0 * px {
-            shorter
+    // beyond the other by more than two pixels (a face against the bench), the shorter. With
+    // each end, the faces that end there.
+    let join = |a: (f64, [f64; 3]), b: (f64, [f64; 3]), lower: bool| -> (f64, Vec<[f64; 3]>) {
+        if (a.0 - b.0).abs() <= 2.0 * px {
+            (0.5 * (a.0 + b.0), vec![a.1, b.1])
+        } else if (a.0 < b.0) == lower {
+            (a.0, vec![a.1])
         } else {
-            0.5 * (a + b)
+            (b.0, vec![b.1])
         }
     };
-    let lo = join(ext[0].0, ext[1].0, ext[0].0.max(ext[1].0));
-    let hi = join(ext[0].1, ext[1].1, ext[0].1.min(ext[1].1));
+    let ((lo, lo_faces), (hi, hi_faces)) = match ext[..] {
+        [(e0, i0), (e1, i1)] => (
+            join((e0.0, i0), (e1.0, i1), false),
+            join((e0.1, i0), (e1.1, i1), true),
+        ),
+        [(e, i)] => ((e.0.max(pts.0), vec![i]), (e.1.min(pts.1), vec![i])),
+        _ => return None,
+    };
     if !(lo < hi) {
         return None;
     }
     // The face ends within the next pixel: where it runs off a silhouette and that pixel blends
     // the face with the background (a time-of-flight mixed pixel), the blend says how much of
-    // it the face covers (at most 1.5 pixels in all); else half a pixel.
-    let extend = |t: f64, sign: f64| {
+    // it the face covers (at most 1.5 pixels in all); else half a pixel. The silhouette is read
+    // on the line itself, or where the line runs on along another surface (a face against the
+    // bench), beside it on the face that ends (the median over three lines through its band).
+    let extend = |t: f64, sign: f64, faces: &[[f64; 3]]| {
         let m = metres_per_pixel(nf, l, t).unwrap_or(px);
-        match silhouette_extension(nf, l, t, sign) {
-            Some(e) if e > 0.0 => e.min(1.5 * m),
-            _ => 0.5 * m,
+        let on_line = silhouette_extension(nf, l, [0.0; 3], t, sign).filter(|&e| e > 0.0);
+        let beside = || {
+            let mut es: Vec<f64> = faces
+                .iter()
+                .flat_map(|i| [0.25, 0.5, 0.75].map(|f| arr(v(*i) * (r0 + (r1 - r0) * f))))
+                .filter_map(|off| silhouette_extension(nf, l, off, t, sign))
+                .filter(|&e| e > 0.0)
+                .collect();
+            es.sort_by(|a, b| a.total_cmp(b));
+            es.get(es.len() / 2).copied()
+        };
+        match on_line.or_else(beside) {
+            Some(e) => e.min(1.5 * m),
+            None => 0.5 * m,
         }
     };
-    Some((lo - extend(lo, -1.0), hi + extend(hi, 1.0)))
+    Some((
+        lo - extend(lo, -1.0, &lo_faces),
+        hi + extend(hi, 1.0, &hi_faces),
+    ))
 }
 
 /// Looks past an end of the edge for a third face meeting both planes (a box corner): grows it

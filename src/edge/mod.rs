@@ -194,19 +194,21 @@ pub fn find_edge(
         line::quantile(&ts, 1.0 - p.trim),
     );
     let mid = line::quantile(&ts, 0.5);
-    // The ends: where both faces' own points run along the line ([`ends::extent_ends`]). Where
-    // the walk along the line (the surface lying on it, plus the silhouette's mixed pixel)
-    // agrees with that within two pixels, its finer answer; where it does not (a face against
-    // the bench the line runs on along, holes at the contact), the extent. Where a third face
-    // closes the edge, the corner is where the three fitted planes meet.
-    let extent = ends::extent_ends(nf, a, b, &fa, &fb, &al, mid).unwrap_or((lo, hi));
+    // The ends: where both faces' own pixels run beside the line ([`ends::extent_ends`]).
+    // Where the walk along the line itself (the surface lying on it, plus the silhouette's mixed
+    // pixel) agrees with that within a pixel, its finer answer; where it does not (a face
+    // against the bench the line runs on along, holes or shadows at the contact that stop the
+    // walk a pixel or two early), the extent. Where a third face closes the edge, the corner is
+    // where the three fitted planes meet.
+    let extent = ends::extent_ends(nf, a, b, &fa, &fb, &al, mid, (lo, hi)).unwrap_or((lo, hi));
     let mut te = [extent.0, extent.1];
     for (k, sign) in [(0usize, -1.0), (1, 1.0)] {
         let hint = if k == 0 { lo } else { hi };
-        let walk = ends::support_end(nf, &al, mid, sign, hint)
-            .map(|t| t + sign * ends::silhouette_extension(nf, &al, t, sign).unwrap_or(0.0));
+        let walk = ends::support_end(nf, &al, mid, sign, hint).map(|t| {
+            t + sign * ends::silhouette_extension(nf, &al, [0.0; 3], t, sign).unwrap_or(0.0)
+        });
         let px = ends::metres_per_pixel(nf, &al, te[k]).unwrap_or(0.004);
-        if let Some(wt) = walk.filter(|wt| (wt - te[k]).abs() <= 2.0 * px) {
+        if let Some(wt) = walk.filter(|wt| (wt - te[k]).abs() <= px) {
             te[k] = wt;
         }
         if let Some(c) =
