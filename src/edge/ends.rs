@@ -166,15 +166,16 @@ pub fn metres_per_pixel(nf: &NormalFrame, l: &Line, t: f64) -> Option<f64> {
 /// the face's own pixels beside the middle of the line scatter more), *off* when it is
 /// measured elsewhere, and *unknown* when it has no depth (a hole, a shadow, a filtered-out
 /// pixel). Only the lines that see the face beside the middle are read. A step supports the
-/// face when two thirds of its measured pixels are on it (or all of the outer half's); the
-/// walk ends after 2.5 pixels of steps that do not support it with measured pixels against
-/// it, or `gap` metres without support (holes and shadows at a contact are bridged, a face
-/// that ends against another surface is not). A flying pixel that happens to lie on the
+/// face when more of its measured pixels are on it than off (or 3 in 4 of the outer half's);
+/// the walk ends after 2.5 pixels of steps that do not support it with measured pixels
+/// against it, or `gap` metres without support (holes and shadows at a contact are bridged, a
+/// face that ends against another surface is not). A flying pixel that happens to lie on the
 /// plane beside the face's end (likely when the face is seen at a grazing angle, where a plane
 /// passes close to a long stretch of each viewing ray) is one pixel out of several off ones,
-/// so it does not extend the face. Returns, for each direction, the parameter along `l` of the face's last pixels'
-/// centres (the last supporting step less half a pixel), or `None` when the face is not seen
-/// beside the line within `gap` of `t_mid`.
+/// so it does not extend the face. Returns, for each direction, the parameter along `l` of
+/// the farthest on-face pixel of the supporting steps (its vertex within 0.75 pixels of its
+/// line's point, and no farther than the last supporting step), or `None` when the face is
+/// not seen beside the line within `gap` of `t_mid`.
 #[allow(clippy::too_many_arguments)]
 pub fn face_extent(
     nf: &NormalFrame,
@@ -245,8 +246,8 @@ pub fn face_extent(
         return None;
     }
     // One step: whether it supports the face, and whether measured pixels speak against it.
-    // Two thirds of the measured pixels under the lines must be on the face, or all of the
-    // outer half's (the lines farther from the edge): next to a concave contact the face's
+    // More of the measured pixels under the lines must be on the face than off, or 3 in 4 of
+    // the outer half's (the lines farther from the edge): next to a concave contact the face's
     // pixels nearest the edge are the most disturbed (the contact's shadows, multipath, mixed
     // pixels), and there the face's end can look eaten away near the edge while the face
     // itself goes on.
