@@ -460,15 +460,37 @@ impl Teacher {
                 }
                 let patch = self.o.grow.seed_patch as i64;
                 let nf = self.normal_frame()?;
-                let (seed_px, from) = super::seed::choose(nf, tip_px, tip_p, ray_from);
-                let seed = super::seed::snap(
-                    nf,
-                    (seed_px[0].round() as i64, seed_px[1].round() as i64),
-                    SNAP_RADIUS_PX,
-                    patch,
-                );
+                let choice = super::seed::choose(nf, tip_px, tip_p, ray_from);
+                let snap = |px: [f64; 2]| {
+                    super::seed::snap(
+                        nf,
+                        (px[0].round() as i64, px[1].round() as i64),
+                        SNAP_RADIUS_PX,
+                        patch,
+                    )
+                };
+                let (mut seed, mut from) = (snap(choice.px), choice.from);
+                let other = choice.other.map(|(px, f)| (snap(px), f));
+                let mut grown = self.grow(seed);
+                let mut gave_way = false;
+                // Each face is taught once in turn: a seed that grows the face just taught,
+                // where the other candidate grows another, gives way to it.
+                let same = |r: &Region, planes: &[SavedPlane]| {
+                    planes.last().is_some_and(|l| {
+                        crate::edge::overlap_pct(&l.region, r) > crate::edge::SAME_FACE_PCT
+                    })
+                };
+                if let (Ok(r), Some((s2, f2))) = (&grown, other) {
+                    if same(r, &self.planes) && s2 != seed {
+                        if let Ok(r2) = self.grow(s2) {
+                            if !same(&r2, &self.planes) {
+                                (grown, seed, from, gave_way) = (Ok(r2), s2, f2, true);
+                            }
+                        }
+                    }
+                }
                 let away = from == super::seed::SeedFrom::PointingRay;
-                match self.grow(seed) {
+                match grown {
                     Ok(r) => {
                         let plane = r.plane;
                         self.planes.push(SavedPlane {
@@ -479,7 +501,7 @@ impl Teacher {
                             region: r,
                         });
                         self.sm.planes_saved = self.planes.len();
-                        self.sm.event(t, "plane_saved", serde_json::json!({"index": self.planes.len(), "seed": [seed.0, seed.1], "from": if away { "pointing ray" } else { "fingertip" }, "normal": plane.normal, "d": plane.d}));
+                        self.sm.event(t, "plane_saved", serde_json::json!({"index": self.planes.len(), "seed": [seed.0, seed.1], "from": if away { "pointing ray" } else { "fingertip" }, "gave_way": gave_way, "normal": plane.normal, "d": plane.d}));
                         match self.planes.len() {
                             2 => self.make_edge(t),
                             n if n > 2 => self.add_seam_edge(t),

@@ -85,6 +85,19 @@ pub fn nearest_surface(nf: &NormalFrame, p: [f64; 3], radius_m: f64) -> Option<(
 /// touches do that.
 pub const RAY_SLACK_M: f64 = 0.03;
 
+/// Where a confirmed pointing's plane grows from: the seed pixel and how it was found, and
+/// the other candidate, if the evidence gave two.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Choice {
+    pub px: [f64; 2],
+    pub from: SeedFrom,
+    /// The candidate not taken: the surface nearest the fingertip where the ray's hit was
+    /// taken, or the ray's hit where the nearest surface was. When the chosen seed grows the
+    /// face already taught (the operator points at an adjacent face, and each face is taught
+    /// once in turn), this one names the face the finger is about.
+    pub other: Option<([f64; 2], SeedFrom)>,
+}
+
 /// The seed pixel of a confirmed pointing: where the pointing ray (from `ray_from`, on the
 /// finger's axis or the palm, through the tip) meets the surface, when no surface lies within
 /// [`TOUCH_M`] of the tip or the hit is at most [`RAY_SLACK_M`] farther than the nearest one;
@@ -92,12 +105,7 @@ pub const RAY_SLACK_M: f64 = 0.03;
 /// neither. The seed is labelled a fingertip seed within [`TOUCH_M`] of the tip. Near a face's
 /// edge, a finger a few centimetres off is about as near the other face, while its direction
 /// names the face it points at.
-pub fn choose(
-    nf: &NormalFrame,
-    tip_px: [f64; 2],
-    tip_p: [f64; 3],
-    ray_from: [f64; 3],
-) -> ([f64; 2], SeedFrom) {
+pub fn choose(nf: &NormalFrame, tip_px: [f64; 2], tip_p: [f64; 3], ray_from: [f64; 3]) -> Choice {
     let nearest = nearest_surface(nf, tip_p, TOUCH_M);
     let d = [
         tip_p[0] - ray_from[0],
@@ -108,18 +116,24 @@ pub fn choose(
     let ray = (l > 1e-4)
         .then(|| ray_to_surface(nf, tip_p, [d[0] / l, d[1] / l, d[2] / l]))
         .flatten();
-    match (ray, nearest) {
-        (Some((px, s)), near) if near.is_none_or(|(_, dn)| s <= dn + RAY_SLACK_M) => {
-            let from = if s <= TOUCH_M {
-                SeedFrom::Fingertip
-            } else {
-                SeedFrom::PointingRay
-            };
-            (px, from)
+    let ray_seed = ray.map(|(px, s)| {
+        let from = if s <= TOUCH_M {
+            SeedFrom::Fingertip
+        } else {
+            SeedFrom::PointingRay
+        };
+        (px, from)
+    });
+    let near_seed = nearest.map(|(px, _)| (px, SeedFrom::Fingertip));
+    let (taken, other) = match (ray, nearest) {
+        (Some((_, s)), near) if near.is_none_or(|(_, dn)| s <= dn + RAY_SLACK_M) => {
+            (ray_seed, near_seed)
         }
-        (_, Some((px, _))) => (px, SeedFrom::Fingertip),
-        _ => (tip_px, SeedFrom::Fingertip),
-    }
+        (_, Some(_)) => (near_seed, ray_seed),
+        _ => (None, None),
+    };
+    let (px, from) = taken.unwrap_or((tip_px, SeedFrom::Fingertip));
+    Choice { px, from, other }
 }
 
 /// The valid pixel within `radius` of `(u, v)` whose `patch`×`patch` neighbourhood has the most
