@@ -150,3 +150,82 @@ fn randomized_teach_in_hovering_near_the_taught_face_contact_holes() {
 fn randomized_teach_in_hovering_near_the_taught_face_footprint() {
     teaches(35, "footprint", "hover");
 }
+
+/// Raw gestures of the pointing hand over a randomized scene's raised, visible frames, with
+/// the background learned as the teach loop learns it: (point read as point, point frames,
+/// fist read as fist, fist frames).
+fn gesture_reads(seed: u64) -> (usize, usize, usize, usize) {
+    use pointpath::hand::gesture::Gesture;
+    use pointpath::hand::{detect_bg, occluder_pixels, HandParams, HandSource};
+    let rs = pointpath::scene::random::generate(seed);
+    let mut scene =
+        pointpath::scene::Scene::from_config(rs.cfg.clone(), std::path::Path::new("random"))
+            .unwrap();
+    let k = scene.intrinsics;
+    let (side, source) = if rs.left_handed {
+        ("left", HandSource::Left)
+    } else {
+        ("right", HandSource::Right)
+    };
+    let mut bg = pointpath::background::Background::new(k, Default::default());
+    let mut n = (0, 0, 0, 0);
+    for i in 0..scene.frame_count() {
+        let rf = scene.render(i);
+        let dets = detect_bg(
+            &rf.frame,
+            &k,
+            &HandParams::default(),
+            (bg.frames() > 0).then_some(&bg),
+        );
+        bg.push_except(
+            &rf.frame.depth,
+            &occluder_pixels(&dets, &rf.frame.depth, &k),
+        );
+        let Some(th) = rf.truth.hands.iter().find(|h| h.side == side) else {
+            continue;
+        };
+        if !th.raised || !th.hand_visible {
+            continue;
+        }
+        let raw = dets.iter().find(|d| d.source == source).and_then(|d| d.raw);
+        match th.gesture.as_str() {
+            "point" => {
+                n.1 += 1;
+                n.0 += (raw == Some(Gesture::Point)) as usize;
+            }
+            "fist" => {
+                n.3 += 1;
+                n.2 += (raw == Some(Gesture::Fist)) as usize;
+            }
+            _ => {}
+        }
+    }
+    n
+}
+
+/// A finger pointing away from the camera, onto the face it touches or toward a farther one,
+/// lies behind the hand's depth band (up to 13 cm behind the palm), where k-curvature cannot
+/// see it: tuning seed 20 (left hand, hovering, random flying pixels: the finger's pixels are
+/// 7–9 cm deeper than the palm's next to them) and seed 9 (touching, the finger lying along
+/// the face, structured light). Before the away-pointing fingers were read, `point` read as
+/// `fist` in half the frames (seed 20: 35 of 73; seed 9: 43 of 76), and neither taught; now
+/// at least 85 % must read `point`, and fists may not pay for it: at least 90 % stay `fist`
+/// (98 % and 92 % now, as before).
+#[test]
+fn fingers_pointing_away_from_the_camera_read_as_point() {
+    for seed in [20u64, 9] {
+        let (p_ok, p_n, f_ok, f_n) = gesture_reads(seed);
+        assert!(
+            p_n > 50 && f_n > 80,
+            "seed {seed}: {p_n} point, {f_n} fist frames"
+        );
+        assert!(
+            p_ok * 100 >= 85 * p_n,
+            "seed {seed}: point read in {p_ok} of {p_n} frames"
+        );
+        assert!(
+            f_ok * 100 >= 90 * f_n,
+            "seed {seed}: fist read in {f_ok} of {f_n} frames"
+        );
+    }
+}

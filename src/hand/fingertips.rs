@@ -168,13 +168,18 @@ pub(super) fn analyse(
     // fingers do (else it is a knuckle, or a mixed pixel at the fist's edge); where
     // k-curvature finds no tip, a finger foreshortened toward the camera still reaches out.
     let reach = |t: &Tip| dist3(t.p, palm_p);
+    // The pixels of fingers pointing away, which lie outside the mask.
+    let mut away_px: Vec<u32> = Vec::new();
     // Skeleton-free blobs keep the paper's 2D tips: their palm circle, cut around the nearest
     // extremity, is not anchored to a hand joint and can be too large for a reach in radii.
     if anchor.is_some() {
         tips.retain(|t| reach(t) >= (p.min_tip_reach_radii * r3).max(MIN_TIP_REACH_M));
+        let joint = joint.map(|(_, j)| j);
         if tips.is_empty() {
-            let joint = joint.map(|(_, j)| j);
             tips = reaching_tips(frame, k, p, &sh, palm_p, zp, (&pc, wd), (arm3, joint));
+        }
+        if tips.is_empty() {
+            (tips, away_px) = away_tips(frame, k, p, &sh, palm_p, zp, r3, (arm3, joint));
         }
     }
     let raw = gesture::from_count(tips.len());
@@ -222,6 +227,7 @@ pub(super) fn analyse(
         pixels: (0..roi.w * roi.h)
             .filter(|&i| mask[i])
             .map(|i| ((roi.y0 + i / roi.w) * k.width as usize + roi.x0 + i % roi.w) as u32)
+            .chain(away_px)
             .collect(),
     })
 }
@@ -771,6 +777,21 @@ pub const BEYOND_PALM_M: f64 = 0.03;
 /// [`MIN_REACH_M`] by the error of a palm centre found in the image (up to ~1 cm).
 pub const MIN_TIP_REACH_M: f64 = 0.08;
 
+/// The 8 neighbours of ROI pixel `j` that lie in the ROI (ROI indices).
+fn neighbours8(roi: &Roi, j: usize) -> impl Iterator<Item = usize> + '_ {
+    let (x, y) = ((j % roi.w) as i64, (j / roi.w) as i64);
+    (-1..=1i64)
+        .flat_map(move |dy| (-1..=1i64).map(move |dx| (x + dx, y + dy)))
+        .filter(move |&(xx, yy)| {
+            (xx, yy) != (x, y)
+                && xx >= 0
+                && yy >= 0
+                && (xx as usize) < roi.w
+                && (yy as usize) < roi.h
+        })
+        .map(move |(xx, yy)| yy as usize * roi.w + xx as usize)
+}
+
 fn dist3(a: [f64; 3], b: [f64; 3]) -> f64 {
     ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
 }
@@ -856,18 +877,10 @@ fn reaching_tips(
             if far[i] > far[best] {
                 best = i;
             }
-            let (x, y) = ((i % roi.w) as i64, (i / roi.w) as i64);
-            for dy in -1..=1i64 {
-                for dx in -1..=1i64 {
-                    let (xx, yy) = (x + dx, y + dy);
-                    if xx < 0 || yy < 0 || xx as usize >= roi.w || yy as usize >= roi.h {
-                        continue;
-                    }
-                    let j = yy as usize * roi.w + xx as usize;
-                    if !seen[j] && !far[j].is_nan() {
-                        seen[j] = true;
-                        stack.push(j);
-                    }
+            for j in neighbours8(roi, i) {
+                if !seen[j] && !far[j].is_nan() {
+                    seen[j] = true;
+                    stack.push(j);
                 }
             }
         }
@@ -883,4 +896,162 @@ fn reaching_tips(
         }
     }
     tips
+}
+
+/// A finger pointing away from the camera lies behind the hand's depth band: its pixels are at
+/// most this much deeper than the palm's surface, metres (the longest hands reach about 13 cm
+/// from the palm centre to the fingertip).
+pub const AWAY_DEEPER_MAX_M: f64 = 0.14;
+
+/// ... and its far end at least this much deeper than the palm's surface, metres: a finger
+/// pointing away from the camera by 30° or more from the image plane, 8 cm long or more.
+pub const AWAY_DEEPER_MIN_M: f64 = 0.04;
+
+/// Neighbouring pixels of one finger differ in depth by at most this, metres: a finger of
+/// radius 8 mm seen along its axis at 80° steps about 2 cm per pixel at 1.2 m (Kinect v2);
+/// the flying pixels between a hand and what lies behind it jump at random by more.
+pub const AWAY_STEP_M: f64 = 0.025;
+
+/// A finger shows at most this area, m²: an index finger 9 × 2 cm seen face-on (the torso or a
+/// bench behind a fist, within reach of its palm, shows far more).
+pub const AWAY_MAX_AREA_M2: f64 = 0.0025;
+
+/// A group of pixels is a surface that runs on past a finger's limits (a torso, an arm) when
+/// the pixels that continue it beyond them (neighbours within [`AWAY_STEP_M`] in depth that
+/// lie beyond [`AWAY_DEEPER_MAX_M`] or [`crate::hand::HAND_EXTENT_M`]) number more than its
+/// own pixels divided by this: randomized fingers pointing away border on it with 0–2 of
+/// 20–30 pixels (the reach cutting a fingertip of a palm found 2–4 cm off), a torso behind a
+/// fist with about 30 of 100.
+pub const AWAY_SPILL_SHARE: usize = 4;
+
+/// A finger's pixels lie within this many pixels of the hand's mask (the flying pixels along
+/// the finger's silhouette, which a time-of-flight camera's edge filter removes, may part them).
+pub const AWAY_GAP_PX: i64 = 3;
+
+/// Fingers that point away from the camera (onto a bench or a face farther than the hand),
+/// where the hand's depth band stops before them and k-curvature cannot see them: groups of
+/// the pixels the band's back limit cut (`cut`: valid, in front of any background, behind the
+/// band) that lie within [`AWAY_DEEPER_MAX_M`] behind the palm's surface and
+/// [`crate::hand::HAND_EXTENT_M`] of its centre, joined where neighbours differ in depth by at
+/// most [`AWAY_STEP_M`], within [`AWAY_GAP_PX`] of the mask and inside the ROI, no larger than
+/// a finger ([`AWAY_MAX_AREA_M2`]) and ending where a finger does (not a surface that runs on
+/// past those limits: [`AWAY_SPILL_SHARE`]), whose far end is at least [`AWAY_DEEPER_MIN_M`] deeper
+/// than the palm, reaches as far from the palm centre as a 2D fingertip must, lies inside the
+/// cone about the forearm and [`BEYOND_PALM_M`] beyond the palm as seen from the arm's joint.
+/// Each such group's far end is a tip; its pixels are returned with them (image indices), for
+/// the background model to leave alone.
+#[allow(clippy::too_many_arguments)]
+fn away_tips(
+    frame: &Frame,
+    k: &Intrinsics,
+    p: &HandParams,
+    sh: &Shape,
+    palm: [f64; 3],
+    zp: f64,
+    r3: f64,
+    (arm3, joint): (Option<[f64; 3]>, Option<[f64; 3]>),
+) -> (Vec<Tip>, Vec<u32>) {
+    let Some(cut) = sh.cut else {
+        return (Vec::new(), Vec::new());
+    };
+    let (roi, w) = (sh.roi, k.width as usize);
+    let cos_max = p.max_angle_deg.to_radians().cos();
+    let beyond_m = joint.map(|j| (j, dist3(palm, j) + BEYOND_PALM_M));
+    let reach_min = (p.min_tip_reach_radii * r3).max(MIN_TIP_REACH_M);
+    let depth =
+        |j: usize| frame.depth[(roi.y0 + j / roi.w) * w + roi.x0 + j % roi.w] as f64 / 1000.0;
+    let point = |j: usize| {
+        k.deproject(
+            (roi.x0 + j % roi.w) as f64,
+            (roi.y0 + j / roi.w) as f64,
+            depth(j),
+        )
+    };
+    let n = roi.w * roi.h;
+    // Near the mask: within AWAY_GAP_PX (Chebyshev) of a mask pixel.
+    let mut near = vec![false; n];
+    for j in (0..n).filter(|&j| sh.mask[j]) {
+        let (x, y) = ((j % roi.w) as i64, (j / roi.w) as i64);
+        for yy in (y - AWAY_GAP_PX).max(0)..=(y + AWAY_GAP_PX).min(roi.h as i64 - 1) {
+            for xx in (x - AWAY_GAP_PX).max(0)..=(x + AWAY_GAP_PX).min(roi.w as i64 - 1) {
+                near[yy as usize * roi.w + xx as usize] = true;
+            }
+        }
+    }
+    let cand: Vec<bool> = (0..n)
+        .map(|j| {
+            cut[j] && !sh.mask[j] && {
+                let z = depth(j);
+                z > 0.0
+                    && z <= zp + AWAY_DEEPER_MAX_M
+                    && dist3(point(j), palm) <= crate::hand::HAND_EXTENT_M
+            }
+        })
+        .collect();
+    let (mut seen, mut tips, mut pixels) = (vec![false; n], Vec::new(), Vec::new());
+    for start in 0..n {
+        if !cand[start] || seen[start] {
+            continue;
+        }
+        seen[start] = true;
+        let (mut stack, mut group) = (vec![start], Vec::new());
+        let mut spill_px: Vec<usize> = Vec::new();
+        let (mut border, mut touches, mut area) = (false, false, 0.0f64);
+        while let Some(j) = stack.pop() {
+            group.push(j);
+            let (x, y) = ((j % roi.w) as i64, (j / roi.w) as i64);
+            border |= x == 0 || y == 0 || x as usize + 1 == roi.w || y as usize + 1 == roi.h;
+            touches |= near[j];
+            let z = depth(j);
+            area += (z / k.fx) * (z / k.fy);
+            for i in neighbours8(roi, j) {
+                if !cut[i] || (depth(i) - z).abs() > AWAY_STEP_M {
+                    continue;
+                }
+                if !cand[i] && !sh.mask[i] {
+                    // The surface runs on past the finger's reach here.
+                    spill_px.push(i);
+                } else if cand[i] && !seen[i] {
+                    seen[i] = true;
+                    stack.push(i);
+                }
+            }
+        }
+        spill_px.sort_unstable();
+        spill_px.dedup();
+        // A torso or an arm behind the hand runs on past the limits along a long boundary;
+        // a finger's far end, where the reach cuts it, along a few pixels.
+        let spills = spill_px.len() * AWAY_SPILL_SHARE > group.len();
+        if group.len() < 3 || border || spills || !touches || area > AWAY_MAX_AREA_M2 {
+            continue;
+        }
+        let Some(far) = group
+            .iter()
+            .copied()
+            .max_by(|&a, &b| dist3(point(a), palm).total_cmp(&dist3(point(b), palm)))
+        else {
+            continue;
+        };
+        let q = point(far);
+        let v = [q[0] - palm[0], q[1] - palm[1], q[2] - palm[2]];
+        let dist = dist3(q, palm);
+        let in_cone =
+            arm3.is_none_or(|a| v[0] * a[0] + v[1] * a[1] + v[2] * a[2] >= cos_max * dist);
+        let beyond = beyond_m.is_none_or(|(j, m)| dist3(q, j) >= m);
+        if q[2] < zp + AWAY_DEEPER_MIN_M || dist < reach_min || !in_cone || !beyond {
+            continue;
+        }
+        let (u, vv) = ((roi.x0 + far % roi.w) as f64, (roi.y0 + far / roi.w) as f64);
+        tips.push(Tip {
+            px: [u, vv],
+            p: q,
+            angle_deg: 0.0,
+        });
+        pixels.extend(
+            group
+                .iter()
+                .map(|&j| ((roi.y0 + j / roi.w) * w + roi.x0 + j % roi.w) as u32),
+        );
+    }
+    (tips, pixels)
 }

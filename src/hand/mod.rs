@@ -2,7 +2,9 @@
 //! depth-band foreground → contour → Voronoi largest empty circle (palm) → k-curvature in merged
 //! contour ROIs around the hull's candidates → arm circle (the paper's 3.5·r; 4.5·r here) and 110° cone
 //! filters → finger
-//! count → gesture → debounce. Without a skeleton the hands are the nearest hand-sized extremities.
+//! count → gesture → debounce. Fingers foreshortened toward or away from the camera, which
+//! k-curvature cannot see, are found by their reach in 3D (toward: nearer than the palm; away:
+//! behind the depth band). Without a skeleton the hands are the nearest hand-sized extremities.
 
 mod axis;
 mod blobs;
