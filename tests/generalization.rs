@@ -210,7 +210,7 @@ fn gesture_reads(seed: u64) -> (usize, usize, usize, usize) {
 /// the face, structured light). Before the away-pointing fingers were read, `point` read as
 /// `fist` in half the frames (seed 20: 35 of 73; seed 9: 43 of 76), and neither taught; now
 /// at least 85 % must read `point`, and fists may not pay for it: at least 90 % stay `fist`
-/// (98 % and 92 % now, as before).
+/// (99 % and 92 % now; 100 % and 92 % before).
 #[test]
 fn fingers_pointing_away_from_the_camera_read_as_point() {
     for seed in [20u64, 9] {
