@@ -115,18 +115,7 @@ pub enum PlaneError {
     Fit(String),
 }
 
-/// The seed's plane: the mean normal through the centroid of the seed patch centred on (u, v)
-/// (the paper's 10×10), over the patch's pixels that agree with it. At a silhouette the patch
-/// holds pixels of the surface behind, and a time-of-flight sensor's flying pixels between the
-/// two, each with a normal of its own; their mean, pulled by vertices metres away, can lie off
-/// every pixel of the face, and then nothing grows from it (real and randomized frames did that).
-/// So the plane is found by consensus, the exhaustive RANSAC of a 100-pixel patch: of the
-/// planes through each valid patch pixel with its own normal that pass within `max_dist_m` of
-/// the seed pixel's vertex, the one most patch pixels agree with, by the grower's own test
-/// (normal within `max_angle_deg`, distance within `max_dist_m`); the mean normal and centroid
-/// of those pixels is the seed's plane. Where no plane has at least half of the patch's valid
-/// pixels (a noisy surface such as raw aluminium, not two surfaces), and on a patch that lies
-/// on one clean surface, where every pixel agrees, it is the paper's mean over the whole patch.
+/// Mean normal and centroid of the valid pixels of the seed patch centred on (u, v).
 pub fn seed_plane(
     nf: &NormalFrame,
     u: i64,
@@ -143,18 +132,7 @@ pub fn seed_plane(
         return Err(PlaneError::SeedInvalid { u, v });
     }
     let half = p.seed_patch as i64 / 2;
-    let mut total = 0usize;
-    // (unit normal, vertex) of the patch's valid pixels.
-    let mut px: Vec<([f64; 3], [f64; 3])> = Vec::new();
-    let at = |i: usize| {
-        let (n, q) = (nf.normals[i], nf.vertices[i]);
-        let n = [n[0] as f64, n[1] as f64, n[2] as f64];
-        let l = (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt().max(1e-12);
-        (
-            [n[0] / l, n[1] / l, n[2] / l],
-            [q[0] as f64, q[1] as f64, q[2] as f64],
-        )
-    };
+    let (mut sn, mut sp, mut n, mut total) = ([0.0f64; 3], [0.0f64; 3], 0usize, 0usize);
     for y in v as i64 - half..v as i64 - half + p.seed_patch as i64 {
         for x in u as i64 - half..u as i64 - half + p.seed_patch as i64 {
             if x < 0 || y < 0 || x >= w as i64 || y >= h as i64 {
@@ -163,57 +141,23 @@ pub fn seed_plane(
             total += 1;
             let i = nf.idx(x as u32, y as u32);
             if nf.has_normal(i) {
-                px.push(at(i));
+                for k in 0..3 {
+                    sn[k] += nf.normals[i][k] as f64;
+                    sp[k] += nf.vertices[i][k] as f64;
+                }
+                n += 1;
             }
         }
     }
-    if px.len() * 2 < total {
+    if n * 2 < total {
         return Err(PlaneError::SeedPatch {
             u,
             v,
-            valid: px.len(),
+            valid: n,
             total,
         });
     }
-    let cos_max = p.max_angle_deg.to_radians().cos();
-    let dot = |a: [f64; 3], b: [f64; 3]| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
-    // Pixel q agrees with the plane through c with normal n.
-    let agrees = |n: [f64; 3], c: [f64; 3], (qn, q): ([f64; 3], [f64; 3])| {
-        dot(qn, n) >= cos_max
-            && dot(n, [q[0] - c[0], q[1] - c[1], q[2] - c[2]]).abs() <= p.max_dist_m
-    };
-    let seed = at(si).1;
-    let mut best: Option<(usize, usize)> = None;
-    for (j, &(n, c)) in px.iter().enumerate() {
-        // The seed's vertex lies on the plane (its normal may be a noise spike).
-        if dot(n, [seed[0] - c[0], seed[1] - c[1], seed[2] - c[2]]).abs() > p.max_dist_m {
-            continue;
-        }
-        let votes = px.iter().filter(|&&q| agrees(n, c, q)).count();
-        if best.is_none_or(|(_, b)| votes > b) {
-            best = Some((j, votes));
-        }
-    }
-    // Where no plane has most of the patch (a noisy surface rather than two), the paper's mean
-    // over the whole patch; the plane through the seed pixel itself holds its vertex, so there
-    // is a best one.
-    let consensus = best.filter(|&(_, votes)| 2 * votes >= px.len());
-    let (mut sn, mut sp, mut n) = ([0.0f64; 3], [0.0f64; 3], 0usize);
-    for &(qn, q) in px
-        .iter()
-        .filter(|&&q| consensus.is_none_or(|(j, _)| agrees(px[j].0, px[j].1, q)))
-    {
-        for k in 0..3 {
-            sn[k] += qn[k];
-            sp[k] += q[k];
-        }
-        n += 1;
-    }
-    let c = [
-        sp[0] / n.max(1) as f64,
-        sp[1] / n.max(1) as f64,
-        sp[2] / n.max(1) as f64,
-    ];
+    let c = [sp[0] / n as f64, sp[1] / n as f64, sp[2] / n as f64];
     let plane = Plane::through(c, sn).ok_or(PlaneError::SeedInvalid { u, v })?;
     Ok((plane, si))
 }
