@@ -968,16 +968,6 @@ fn away_tips(
         )
     };
     let n = roi.w * roi.h;
-    // Near the mask: within AWAY_GAP_PX (Chebyshev) of a mask pixel.
-    let mut near = vec![false; n];
-    for j in (0..n).filter(|&j| sh.mask[j]) {
-        let (x, y) = ((j % roi.w) as i64, (j / roi.w) as i64);
-        for yy in (y - AWAY_GAP_PX).max(0)..=(y + AWAY_GAP_PX).min(roi.h as i64 - 1) {
-            for xx in (x - AWAY_GAP_PX).max(0)..=(x + AWAY_GAP_PX).min(roi.w as i64 - 1) {
-                near[yy as usize * roi.w + xx as usize] = true;
-            }
-        }
-    }
     let cand: Vec<bool> = (0..n)
         .map(|j| {
             cut[j] && !sh.mask[j] && {
@@ -988,6 +978,20 @@ fn away_tips(
             }
         })
         .collect();
+    // Most frames (a fist in front of the background) have no candidate at all.
+    if !cand.contains(&true) {
+        return (Vec::new(), Vec::new());
+    }
+    // Near the mask: within AWAY_GAP_PX (Chebyshev) of a mask pixel.
+    let mut near = vec![false; n];
+    for j in (0..n).filter(|&j| sh.mask[j]) {
+        let (x, y) = ((j % roi.w) as i64, (j / roi.w) as i64);
+        for yy in (y - AWAY_GAP_PX).max(0)..=(y + AWAY_GAP_PX).min(roi.h as i64 - 1) {
+            for xx in (x - AWAY_GAP_PX).max(0)..=(x + AWAY_GAP_PX).min(roi.w as i64 - 1) {
+                near[yy as usize * roi.w + xx as usize] = true;
+            }
+        }
+    }
     let (mut seen, mut tips, mut pixels) = (vec![false; n], Vec::new(), Vec::new());
     for start in 0..n {
         if !cand[start] || seen[start] {
@@ -1025,16 +1029,17 @@ fn away_tips(
         if group.len() < 3 || border || spills || !touches || area > AWAY_MAX_AREA_M2 {
             continue;
         }
-        let Some(far) = group
+        let Some((dist, far, q)) = group
             .iter()
-            .copied()
-            .max_by(|&a, &b| dist3(point(a), palm).total_cmp(&dist3(point(b), palm)))
+            .map(|&j| {
+                let q = point(j);
+                (dist3(q, palm), j, q)
+            })
+            .max_by(|a, b| a.0.total_cmp(&b.0))
         else {
             continue;
         };
-        let q = point(far);
         let v = [q[0] - palm[0], q[1] - palm[1], q[2] - palm[2]];
-        let dist = dist3(q, palm);
         let in_cone =
             arm3.is_none_or(|a| v[0] * a[0] + v[1] * a[1] + v[2] * a[2] >= cos_max * dist);
         let beyond = beyond_m.is_none_or(|(j, m)| dist3(q, j) >= m);
