@@ -421,3 +421,82 @@ fn concave_ends_hold_against_flying_pixels_on_the_faces_plane() {
         }
     }
 }
+
+/// A seed patch at a face's silhouette, a third of it the wall 3 m behind and the flying pixels
+/// between (time-of-flight mixed pixels at random depths, each with a normal of its own): the
+/// plane grown from it is the face's. The paper's mean over the whole patch, pulled metres off
+/// by those vertices, lay off every pixel of the face and grew nothing (randomized teach-ins
+/// did that on random flying pixels and on the footprint blend, tuning seed 35); where the mean
+/// grows nothing, the seed's plane is the one most of the patch agrees with
+/// (`SeedRule::Consensus`). The mean alone is checked to fail here, so the test can.
+#[test]
+fn a_seed_patch_straddling_a_silhouette_grows_the_face() {
+    let (w, h, f) = (200u32, 160u32, 300.0);
+    let edge_u = 100.0;
+    // The face: a plane tilted about the vertical axis, 1.4 m away at its silhouette.
+    let face = |u: f64| 1.4 + 0.002 * (u - edge_u);
+    let mut state = 0x9E37_79B9u32;
+    let mut rand = move || {
+        state ^= state << 13;
+        state ^= state >> 17;
+        state ^= state << 5;
+        state as f64 / u32::MAX as f64
+    };
+    let flying: Vec<f64> = (0..w * h).map(|_| 1.45 + 1.45 * rand()).collect();
+    let nf = literal_f(w, h, f, |u, v| {
+        if u >= edge_u {
+            face(u)
+        } else if u >= edge_u - 4.0 {
+            flying[(v as u32 * w + u as u32) as usize]
+        } else {
+            3.0
+        }
+    });
+    let gp = GrowParams::default();
+    // The paper's mean alone grows nothing from these seeds: what the consensus is for.
+    for v in [40i64, 80, 120] {
+        assert!(
+            pointpath::plane::grow_parallel(&nf, edge_u as i64 + 3, v, &gp, None).is_err(),
+            "the mean grew a region at v = {v}: the scene no longer tests the fallback"
+        );
+    }
+    for v in [40i64, 80, 120] {
+        // The 10×10 patch centred 3 px inside the face holds 3 columns of flying pixels.
+        let seed = (edge_u as i64 + 3, v);
+        for grower in [Grower::Parallel, Grower::Sequential] {
+            let r = pointpath::plane::grow_with_retry(&nf, seed, grower, &gp, 1.0, None)
+                .unwrap_or_else(|e| panic!("{grower:?} from {seed:?}: {e}"));
+            // The face's plane through two of its points, against the region's.
+            let k = nf.k;
+            let (a, b, c) = (
+                k.deproject(120.0, 20.0, face(120.0)),
+                k.deproject(190.0, 20.0, face(190.0)),
+                k.deproject(150.0, 140.0, face(150.0)),
+            );
+            let (ab, ac) = (
+                [b[0] - a[0], b[1] - a[1], b[2] - a[2]],
+                [c[0] - a[0], c[1] - a[1], c[2] - a[2]],
+            );
+            let n = [
+                ab[1] * ac[2] - ab[2] * ac[1],
+                ab[2] * ac[0] - ab[0] * ac[2],
+                ab[0] * ac[1] - ab[1] * ac[0],
+            ];
+            let truth = pointpath::plane::Plane::through(a, n).unwrap();
+            let angle = r.plane.angle_deg(&truth);
+            let off = r.plane.dist(k.deproject(150.0, 80.0, face(150.0))).abs();
+            // Depth is rounded to the millimetre: the fit is good to a fraction of a degree.
+            assert!(
+                angle < 1.0 && off < 0.002,
+                "{grower:?} from {seed:?}: {angle:.2}°, {:.1} mm",
+                off * 1000.0
+            );
+            // Most of the face (100 × 160 px less its silhouette column) is the region.
+            assert!(
+                r.pixels > 12_000,
+                "{grower:?} from {seed:?}: {} px",
+                r.pixels
+            );
+        }
+    }
+}

@@ -138,12 +138,19 @@ fn randomized_teach_in_structured_light_hover() {
 // Hovering a few centimetres off the face just taught, near its edge, while pointing at the
 // adjacent one: the surface nearest the fingertip is the taught face, and the pointing ray's
 // hit, farther than the slack allows, is the other. Both seeds grew the same plane and the
-// edge was rejected (tuning seed 25); the seed now gives way to the ray's hit when it
-// grows the face just taught and the ray's does not.
+// edge was rejected (tuning seeds 25 and 35); the seed now gives way to the ray's hit when it
+// grows the face just taught and the ray's does not. In seed 35 the ray's hit lies a few px inside
+// the face's silhouette, where the paper's mean seed plane grows nothing ("region grown ... has
+// 0 pixels"); the consensus seed plane that follows a failed mean grows the face.
 
 #[test]
 fn randomized_teach_in_hovering_near_the_taught_face_contact_holes() {
     teaches(25, "contact_holes", "hover");
+}
+
+#[test]
+fn randomized_teach_in_hovering_near_the_taught_face_footprint() {
+    teaches(35, "footprint", "hover");
 }
 
 /// Raw gestures of the pointing hand over a randomized scene's raised, visible frames, with

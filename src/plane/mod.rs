@@ -115,12 +115,44 @@ pub enum PlaneError {
     Fit(String),
 }
 
+/// How the seed patch gives the region's first plane.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SeedRule {
+    /// The paper's: the mean normal of the patch's valid pixels through their centroid.
+    Mean,
+    /// The plane most of the patch agrees with (see [`seed_plane_by`]); the fallback where the
+    /// mean grows nothing.
+    Consensus,
+}
+
 /// Mean normal and centroid of the valid pixels of the seed patch centred on (u, v).
 pub fn seed_plane(
     nf: &NormalFrame,
     u: i64,
     v: i64,
     p: &GrowParams,
+) -> Result<(Plane, usize), PlaneError> {
+    seed_plane_by(nf, u, v, p, SeedRule::Mean)
+}
+
+/// The seed's first plane by `rule`, and the seed's pixel index.
+///
+/// [`SeedRule::Mean`] is the paper's mean over the patch. At a silhouette the patch also holds
+/// pixels of the surface behind, and a time-of-flight sensor's flying pixels between the two,
+/// each with a normal of its own; their mean, pulled by vertices metres away, can lie off every
+/// pixel of the face, and then nothing grows from it (randomized tuning teach-ins did that).
+/// [`SeedRule::Consensus`] is the exhaustive RANSAC of the (at most 100-pixel) patch: of the
+/// planes through each valid patch pixel with its own normal that pass within `max_dist_m` of
+/// the seed pixel's vertex, the one the most patch pixels agree with by the grower's own test
+/// (normal within `max_angle_deg`, distance within `max_dist_m`); the mean of the agreeing
+/// pixels' raw normals through their centroid is the plane. Where no plane has half of the
+/// patch's valid pixels (a noisy surface, not two surfaces) it is the mean over the whole patch.
+pub fn seed_plane_by(
+    nf: &NormalFrame,
+    u: i64,
+    v: i64,
+    p: &GrowParams,
+    rule: SeedRule,
 ) -> Result<(Plane, usize), PlaneError> {
     let (w, h) = (nf.k.width, nf.k.height);
     if u < 0 || v < 0 || u >= w as i64 || v >= h as i64 {
@@ -132,7 +164,8 @@ pub fn seed_plane(
         return Err(PlaneError::SeedInvalid { u, v });
     }
     let half = p.seed_patch as i64 / 2;
-    let (mut sn, mut sp, mut n, mut total) = ([0.0f64; 3], [0.0f64; 3], 0usize, 0usize);
+    let mut total = 0usize;
+    let mut patch: Vec<usize> = Vec::with_capacity((p.seed_patch * p.seed_patch) as usize);
     for y in v as i64 - half..v as i64 - half + p.seed_patch as i64 {
         for x in u as i64 - half..u as i64 - half + p.seed_patch as i64 {
             if x < 0 || y < 0 || x >= w as i64 || y >= h as i64 {
@@ -141,21 +174,61 @@ pub fn seed_plane(
             total += 1;
             let i = nf.idx(x as u32, y as u32);
             if nf.has_normal(i) {
-                for k in 0..3 {
-                    sn[k] += nf.normals[i][k] as f64;
-                    sp[k] += nf.vertices[i][k] as f64;
-                }
-                n += 1;
+                patch.push(i);
             }
         }
     }
-    if n * 2 < total {
+    if patch.len() * 2 < total {
         return Err(PlaneError::SeedPatch {
             u,
             v,
-            valid: n,
+            valid: patch.len(),
             total,
         });
+    }
+    let f64s = |a: [f32; 4]| [a[0] as f64, a[1] as f64, a[2] as f64];
+    let dot = |a: [f64; 3], b: [f64; 3]| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+    let unit = |a: [f64; 3]| {
+        let l = dot(a, a).sqrt().max(1e-12);
+        [a[0] / l, a[1] / l, a[2] / l]
+    };
+    let cos_max = p.max_angle_deg.to_radians().cos();
+    // Patch pixel q agrees with the plane of pixel j (its unit normal through its vertex).
+    let agrees = |j: usize, q: usize| {
+        let (n, c) = (unit(f64s(nf.normals[j])), f64s(nf.vertices[j]));
+        let (qn, qv) = (unit(f64s(nf.normals[q])), f64s(nf.vertices[q]));
+        dot(qn, n) >= cos_max
+            && dot(n, [qv[0] - c[0], qv[1] - c[1], qv[2] - c[2]]).abs() <= p.max_dist_m
+    };
+    let consensus = match rule {
+        SeedRule::Mean => None,
+        SeedRule::Consensus => {
+            let seed = f64s(nf.vertices[si]);
+            let mut best: Option<(usize, usize)> = None;
+            for &j in &patch {
+                let (n, c) = (unit(f64s(nf.normals[j])), f64s(nf.vertices[j]));
+                // The seed's vertex lies on the plane (its own normal may be a noise spike).
+                if dot(n, [seed[0] - c[0], seed[1] - c[1], seed[2] - c[2]]).abs() > p.max_dist_m {
+                    continue;
+                }
+                let votes = patch.iter().filter(|&&q| agrees(j, q)).count();
+                if best.is_none_or(|(_, b)| votes > b) {
+                    best = Some((j, votes));
+                }
+            }
+            best.filter(|&(_, votes)| 2 * votes >= patch.len())
+        }
+    };
+    let (mut sn, mut sp, mut n) = ([0.0f64; 3], [0.0f64; 3], 0usize);
+    for &i in patch
+        .iter()
+        .filter(|&&q| consensus.is_none_or(|(j, _)| agrees(j, q)))
+    {
+        for k in 0..3 {
+            sn[k] += nf.normals[i][k] as f64;
+            sp[k] += nf.vertices[i][k] as f64;
+        }
+        n += 1;
     }
     let c = [sp[0] / n as f64, sp[1] / n as f64, sp[2] / n as f64];
     let plane = Plane::through(c, sn).ok_or(PlaneError::SeedInvalid { u, v })?;
@@ -172,8 +245,20 @@ pub fn grow_parallel(
     p: &GrowParams,
     gpu: Option<&mut crate::gpu::grow::GpuGrower>,
 ) -> Result<Region, PlaneError> {
+    grow_parallel_by(nf, u, v, p, gpu, SeedRule::Mean)
+}
+
+/// [`grow_parallel`] from the first plane that `rule` gives.
+pub fn grow_parallel_by(
+    nf: &NormalFrame,
+    u: i64,
+    v: i64,
+    p: &GrowParams,
+    gpu: Option<&mut crate::gpu::grow::GpuGrower>,
+    rule: SeedRule,
+) -> Result<Region, PlaneError> {
     use crate::params::{GrowState, GrowUniform, NO_LABEL};
-    let (plane0, si) = seed_plane(nf, u, v, p)?;
+    let (plane0, si) = seed_plane_by(nf, u, v, p, rule)?;
     let uni = GrowUniform {
         width: nf.k.width,
         height: nf.k.height,
@@ -273,7 +358,10 @@ pub enum Grower {
 
 /// Grows one region with the chosen grower; a region that comes out too small (noisy surfaces
 /// such as specular metal stop it early) is retried once with the angle and distance thresholds
-/// multiplied by `relax`.
+/// multiplied by `relax`. Where that is too small as well, the seed's first plane is taken by
+/// consensus ([`SeedRule::Consensus`]) at the given thresholds: the paper's mean of a patch
+/// that a silhouette cuts can lie off every pixel of the face and grow nothing. The consensus
+/// only runs where the mean has failed, so every region the mean grows stays as it was.
 pub fn grow_with_retry(
     nf: &NormalFrame,
     (u, v): (i64, i64),
@@ -282,16 +370,22 @@ pub fn grow_with_retry(
     relax: f64,
     mut gpu: Option<&mut crate::gpu::grow::GpuGrower>,
 ) -> Result<Region, PlaneError> {
-    let mut grow = |gp: &GrowParams| match grower {
-        Grower::Sequential => seq::grow(nf, u, v, gp),
-        Grower::Parallel => grow_parallel(nf, u, v, gp, gpu.as_deref_mut()),
+    let mut grow = |gp: &GrowParams, rule: SeedRule| match grower {
+        Grower::Sequential => seq::grow_by(nf, u, v, gp, rule),
+        Grower::Parallel => grow_parallel_by(nf, u, v, gp, gpu.as_deref_mut(), rule),
     };
-    match grow(gp) {
-        Err(PlaneError::TooSmall { .. }) => grow(&GrowParams {
-            max_angle_deg: gp.max_angle_deg * relax,
-            max_dist_m: gp.max_dist_m * relax,
-            ..*gp
-        }),
+    let relaxed = GrowParams {
+        max_angle_deg: gp.max_angle_deg * relax,
+        max_dist_m: gp.max_dist_m * relax,
+        ..*gp
+    };
+    match grow(gp, SeedRule::Mean) {
+        Err(PlaneError::TooSmall { .. }) => match grow(&relaxed, SeedRule::Mean) {
+            Err(first @ PlaneError::TooSmall { .. }) => {
+                grow(gp, SeedRule::Consensus).map_err(|_| first)
+            }
+            other => other,
+        },
         other => other,
     }
 }

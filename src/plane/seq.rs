@@ -2,7 +2,7 @@
 //! 4-neighbours join while their normal is within θ of the region's running mean normal and their
 //! distance to the running plane is below d; rejected neighbours become edge points.
 
-use super::{seed_plane, GrowParams, NormalFrame, Plane, PlaneError, Region};
+use super::{seed_plane_by, GrowParams, NormalFrame, Plane, PlaneError, Region, SeedRule};
 use std::collections::VecDeque;
 
 const UNSEEN: u8 = 0;
@@ -15,7 +15,18 @@ const EDGE: u8 = 2;
 /// Seed outside the image or on an invalid pixel, a seed patch with too few normals, a region
 /// below `min_pixels`.
 pub fn grow(nf: &NormalFrame, u: i64, v: i64, p: &GrowParams) -> Result<Region, PlaneError> {
-    let (plane0, si) = seed_plane(nf, u, v, p)?;
+    grow_by(nf, u, v, p, SeedRule::Mean)
+}
+
+/// [`grow`] from the first plane that `rule` gives.
+pub fn grow_by(
+    nf: &NormalFrame,
+    u: i64,
+    v: i64,
+    p: &GrowParams,
+    rule: SeedRule,
+) -> Result<Region, PlaneError> {
+    let (plane0, si) = seed_plane_by(nf, u, v, p, rule)?;
     let (w, h) = (nf.k.width as usize, nf.k.height as usize);
     let cos_max = p.max_angle_deg.to_radians().cos();
     let mut state = vec![UNSEEN; w * h];
@@ -48,9 +59,13 @@ pub fn grow(nf: &NormalFrame, u: i64, v: i64, p: &GrowParams) -> Result<Region, 
         Plane::through(c, sn)
     };
     if !accepts(si, &plane, plane.normal) {
-        return Err(PlaneError::SeedInvalid {
+        // The seed has a normal (the seed plane checked), but the first plane lies off it:
+        // nothing grows, as in the parallel variant.
+        return Err(PlaneError::TooSmall {
             u: u as u32,
             v: v as u32,
+            pixels: 0,
+            min: p.min_pixels,
         });
     }
     if let Some(pl) = add(si, &mut state, &mut queue) {
