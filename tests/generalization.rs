@@ -231,3 +231,22 @@ fn fingers_pointing_away_from_the_camera_read_as_point() {
         );
     }
 }
+
+// A structured-light sensor's smoothing widens the wrist until its largest empty circle is as
+// large as the palm's; the palm was the larger of the two by a fraction of a pixel, so it was
+// on the palm in one frame and on the wrist in the next, and from the wrist the pointing
+// finger lay beyond the 3.5 r circle: `point` and `fist` alternated, the debouncer never
+// published `point`, and the teach-in read no gesture (tuning seed 50; the geodesic distance
+// from the elbow told the two circles apart by 2 px, as the band left the forearm out). The
+// palm is now also at the far end from the elbow in a straight line.
+#[test]
+fn a_smoothed_wrist_as_wide_as_the_palm_does_not_take_its_place() {
+    let (p_ok, p_n, _, _) = gesture_reads(50);
+    assert!(p_n > 50, "seed 50: {p_n} point frames");
+    // 50 of 71 frames (70 %) read `point` before, 60 of 71 (85 %) now.
+    assert!(
+        p_ok * 100 >= 80 * p_n,
+        "seed 50: point read in {p_ok} of {p_n} frames"
+    );
+    teaches(50, "structured_light", "hover");
+}

@@ -326,7 +326,8 @@ fn repair(
 /// large as the palm's, so the palm is the large circle (within 80 % of the largest radius) at
 /// the arm's far end: the largest of those within one largest radius of the greatest geodesic
 /// distance (through the mask) from where the mask meets the ROI's border, or, given the arm's
-/// joint (`from`, ROI pixels: the elbow, else the wrist), from the mask's pixels nearest to it:
+/// joint (`from`, ROI pixels: the elbow, else the wrist), from the mask's pixels nearest to it,
+/// and then also within one largest radius of the greatest straight distance from the joint:
 /// a raised forearm is as wide as a fist and need not leave the ROI, but the hand is always at
 /// its far end from the elbow.
 fn palm_at_arm_end(sh: &Shape, circles: &[Circle], from: Option<(f64, f64)>) -> Option<Circle> {
@@ -394,9 +395,15 @@ fn palm_at_arm_end(sh: &Shape, circles: &[Circle], from: Option<(f64, f64)>) -> 
         }
     };
     let g_max = large.iter().map(|c| g(c)).fold(0.0, f64::max);
+    // The straight distance from the joint as well: where the band leaves the forearm out, the
+    // mask's pixels nearest the joint can lie beside the hand, and the geodesic distances of a
+    // circle on the wrist and of one on the palm then differ by a pixel or two (a smoothed
+    // wrist as wide as the palm took the palm's place in every other frame: tuning seed 50).
+    let e = |c: &Circle| from.map_or(0.0, |(jx, jy)| (c.cx - jx).hypot(c.cy - jy));
+    let e_max = large.iter().map(|c| e(c)).fold(0.0, f64::max);
     large
         .iter()
-        .filter(|c| g(c) >= g_max - r_max)
+        .filter(|c| g(c) >= g_max - r_max && e(c) >= e_max - r_max)
         .copied()
         .copied()
         .max_by(|a, b| a.r.total_cmp(&b.r))
