@@ -290,3 +290,50 @@ fn bad_input_gives_no_detection_and_no_panic() {
     };
     assert!(detect(&bad, &k, &p).is_empty());
 }
+
+/// The palm circle's radius in pixels runs short of the palm's: the largest empty circle of the
+/// contour reaches the contour's pixel centres, inside the silhouette. On discs of 4–12 px (a
+/// palm from about 3 m to 1 m away) whose pixels are those with their centre inside, the
+/// measured radius is 0.46–0.99 px short (mean 0.88), which `hand::PALM_R_SHORT_PX` (1 px)
+/// adds back before the arm circle is drawn. At 6 px that pixel is the 15 % by which a
+/// pointing tip at 1.9 m fell in and out of the 4.5 r arm circle.
+#[test]
+fn the_palm_radius_in_pixels_runs_short_by_what_the_arm_circle_adds_back() {
+    let mut shorts = Vec::new();
+    for (i, rr) in [4.0f64, 5.0, 6.0, 8.0, 12.0].into_iter().enumerate() {
+        for j in 0..8 {
+            let (cx, cy) = (20.0 + 0.13 * j as f64, 20.0 + 0.37 * ((i + j) % 3) as f64);
+            let (w, h) = (40usize, 40usize);
+            let mask: Vec<bool> = (0..w * h)
+                .map(|k| {
+                    let (x, y) = ((k % w) as f64, (k / w) as f64);
+                    (x - cx).hypot(y - cy) <= rr
+                })
+                .collect();
+            let c = outer_contour(&Mask { w, h, px: &mask });
+            let inside = |x: f64, y: f64| {
+                let (xi, yi) = (x.round() as usize, y.round() as usize);
+                xi < w && yi < h && mask[yi * w + xi]
+            };
+            let got = largest_empty_circle(&c, inside).unwrap();
+            shorts.push(rr - got.r);
+        }
+    }
+    let mean = shorts.iter().sum::<f64>() / shorts.len() as f64;
+    let (lo, hi) = shorts
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &s| {
+            (a.min(s), b.max(s))
+        });
+    assert!(
+        lo >= 0.3 && hi <= 1.2 && (0.6..=1.0).contains(&mean),
+        "short by {lo:.2}–{hi:.2} px, mean {mean:.2}"
+    );
+    // What the arm circle adds back covers the mean shortfall and exceeds the worst by less
+    // than half a pixel.
+    let k = pointpath::hand::PALM_R_SHORT_PX;
+    assert!(
+        k >= mean && k <= hi + 0.5,
+        "PALM_R_SHORT_PX {k} against {mean:.2}"
+    );
+}

@@ -488,7 +488,7 @@ fn fingertips(
             }
             None => (dx * wd[0] + dy * wd[1]) / d.max(1e-9) >= cos_max,
         };
-        d <= p.arm_circle * pc.r
+        d <= p.arm_circle_px(pc.r)
             && d >= p.min_tip_radii * pc.r
             && in_cone
             && !on_band_cut(frame, k, sh, q)

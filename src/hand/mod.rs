@@ -106,6 +106,22 @@ impl Default for HandParams {
     }
 }
 
+/// The palm circle's radius is measured to the contour's pixel centres, inside the silhouette:
+/// on discs of 4–12 px it runs 0.5–1.0 px short of the disc's (mean 0.9; tests/hand.rs), and a
+/// band or a sensor's flying-pixel filter that cuts the silhouette's mixed pixels takes more.
+/// Near the camera that is a few per cent; at 1.9 m, where a palm is 6 px, it is 15 %, and a
+/// pointing tip at the arm circle's edge fell in and out of it frame by frame (the other
+/// renderer's teach-in read `point` in half the frames of its first hold).
+pub const PALM_R_SHORT_PX: f64 = 1.0;
+
+impl HandParams {
+    /// Radius of the arm circle around a palm circle of radius `r` px, pixels: `arm_circle`
+    /// palm radii, the radius taken to the silhouette ([`PALM_R_SHORT_PX`]).
+    pub fn arm_circle_px(&self, r: f64) -> f64 {
+        self.arm_circle * (r + PALM_R_SHORT_PX)
+    }
+}
+
 /// Which hand, and from what it was found.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "snake_case")]

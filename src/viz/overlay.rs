@@ -97,7 +97,7 @@ pub fn hand_overlay(
         }
     };
     for (a, b) in crate::hand::palm::voronoi_edges(&d.contour, |x, y| {
-        (x - d.palm.cx).hypot(y - d.palm.cy) < p.arm_circle * d.palm.r && inside(x, y)
+        (x - d.palm.cx).hypot(y - d.palm.cy) < p.arm_circle_px(d.palm.r) && inside(x, y)
     }) {
         c.line(a, b, [0, 160, 200]);
     }
@@ -106,11 +106,11 @@ pub fn hand_overlay(
     }
     let ctr = [d.palm.cx, d.palm.cy];
     c.circle(ctr, d.palm.r, [0, 255, 0]);
-    c.circle(ctr, p.arm_circle * d.palm.r, [255, 255, 0]);
+    c.circle(ctr, p.arm_circle_px(d.palm.r), [255, 255, 0]);
     let base = d.wrist_dir[1].atan2(d.wrist_dir[0]);
     for s in [-1.0, 1.0] {
         let a = base + s * p.max_angle_deg.to_radians();
-        let l = p.arm_circle * d.palm.r;
+        let l = p.arm_circle_px(d.palm.r);
         c.line(
             ctr,
             [ctr[0] + l * a.cos(), ctr[1] + l * a.sin()],
