@@ -235,7 +235,7 @@ fn fingers_pointing_away_from_the_camera_read_as_point() {
 // A structured-light sensor's smoothing widens the wrist until its largest empty circle is as
 // large as the palm's; the palm was the larger of the two by a fraction of a pixel, so it was
 // on the palm in one frame and on the wrist in the next, and from the wrist the pointing
-// finger lay beyond the 3.5 r circle: `point` and `fist` alternated, the debouncer never
+// finger lay beyond the arm circle (4.5 r): `point` and `fist` alternated, the debouncer never
 // published `point`, and the teach-in read no gesture (tuning seed 50; the geodesic distance
 // from the elbow told the two circles apart by 2 px, as the band left the forearm out). The
 // palm is now also at the far end from the elbow in a straight line.
