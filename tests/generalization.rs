@@ -250,3 +250,28 @@ fn a_smoothed_wrist_as_wide_as_the_palm_does_not_take_its_place() {
     );
     teaches(50, "structured_light", "hover");
 }
+
+// A Kinect v1 class sensor returns nothing from skin seen at a grazing angle: in tuning seed 55
+// (structured light, left hand, hovering at 1.2 m) the pointing finger's knuckles leave a hole
+// six rows tall between the palm's pixels and the rest of the finger, wider than the two pixels
+// the mask bridged onto anything in the band, so the finger was a separate component and the
+// hand read `fist` in the second hold: `point` in 34 of 73 raised frames, and no gesture was
+// taught. The mask now bridges up to 2 cm of no data onto a surface at the depth it leaves
+// (`hand::roi::MAX_GAP_M`): 66 of 73.
+#[test]
+fn a_finger_cut_off_by_a_hole_at_its_knuckles_still_points() {
+    let (p_ok, p_n, f_ok, f_n) = gesture_reads(55);
+    assert!(
+        p_n > 50 && f_n > 80,
+        "seed 55: {p_n} point, {f_n} fist frames"
+    );
+    assert!(
+        p_ok * 100 >= 80 * p_n,
+        "seed 55: point read in {p_ok} of {p_n} frames"
+    );
+    assert!(
+        f_ok * 100 >= 90 * f_n,
+        "seed 55: fist read in {f_ok} of {f_n} frames"
+    );
+    teaches(55, "structured_light", "hover");
+}

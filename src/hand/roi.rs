@@ -135,17 +135,25 @@ pub(super) fn band_component(
     let mut mask = vec![false; roi.w * roi.h];
     let mut stack = vec![(sx, sy)];
     mask[sy * roi.w + sx] = true;
+    let depth_at = |x: usize, y: usize| frame.depth[(roi.y0 + y) * w + roi.x0 + x] as f64 / 1000.0;
     while let Some((x, y)) = stack.pop() {
+        // The longest jump from here: MAX_GAP_PX no-data pixels onto any band pixel, or up to
+        // MAX_GAP_M onto a surface at this pixel's depth.
+        let z = depth_at(x, y);
+        let long = ((MAX_GAP_M * k.fx / z.max(0.1)) as i64).max(MAX_GAP_PX as i64);
         for (dx, dy) in [(-1i64, 0i64), (1, 0), (0, -1), (0, 1)] {
-            // A step, or a jump over at most MAX_GAP_PX no-data pixels (a structured-light
-            // sensor loses thin fingers in rows), which then join the mask.
-            for jump in 1..=MAX_GAP_PX as i64 + 1 {
+            // A step, or a jump over no-data pixels (a structured-light sensor loses thin
+            // fingers in rows; skin seen at a grazing angle returns nothing), which then join
+            // the mask.
+            for jump in 1..=long + 1 {
                 let (xx, yy) = (x as i64 + dx * jump, y as i64 + dy * jump);
                 if xx < 0 || yy < 0 || xx as usize >= roi.w || yy as usize >= roi.h {
                     break;
                 }
                 let (xx, yy) = (xx as usize, yy as usize);
-                if inb(xx, yy) {
+                let near_z =
+                    jump <= MAX_GAP_PX as i64 + 1 || (depth_at(xx, yy) - z).abs() <= MAX_GAP_DZ_M;
+                if inb(xx, yy) && near_z {
                     // The gap joins the mask even where its far side was reached another way.
                     for g in 1..jump {
                         let (gx, gy) = ((x as i64 + dx * g) as usize, (y as i64 + dy * g) as usize);
@@ -180,16 +188,25 @@ pub(super) fn band_component(
     Some(mask)
 }
 
-/// The widest run of no-data pixels the hand's mask bridges, pixels.
+/// The widest run of no-data pixels the hand's mask bridges onto any pixel of the band, pixels.
 pub const MAX_GAP_PX: usize = 2;
+
+/// The widest run of no-data pixels the mask bridges onto a pixel within [`MAX_GAP_DZ_M`] of
+/// the depth it leaves, metres across (a finger's width: Kinect v1 class sensors return
+/// nothing from a finger's skin seen at a grazing angle, so a pointing finger leaning away from
+/// the camera can lie 6–7 px beyond its knuckles at 1.2 m).
+pub const MAX_GAP_M: f64 = 0.02;
+
+/// The depth step a long bridge may make, metres: along a finger, 1–2 cm over its width.
+pub const MAX_GAP_DZ_M: f64 = 0.02;
 
 #[cfg(test)]
 mod tests {
     use super::*;
 
-    /// A 28 × 10 hand at 1 m split by a vertical no-data gap of `gap` columns, in front of a
-    /// surface at 1.3 m.
-    fn split(gap: usize) -> (Frame, Intrinsics) {
+    /// A 28 × 10 hand at 1 m split by a vertical no-data gap of `gap` columns, whose far side
+    /// lies at `far_mm`, in front of a surface at 1.3 m.
+    fn split(gap: usize, far_mm: u16) -> (Frame, Intrinsics) {
         let k = Intrinsics {
             width: 40,
             height: 20,
@@ -201,7 +218,13 @@ mod tests {
         let mut depth = vec![1300u16; 40 * 20];
         for y in 5..15 {
             for x in 2..30 {
-                depth[y * 40 + x] = if (12..12 + gap).contains(&x) { 0 } else { 1000 };
+                depth[y * 40 + x] = if (12..12 + gap).contains(&x) {
+                    0
+                } else if x >= 12 + gap {
+                    far_mm
+                } else {
+                    1000
+                };
             }
         }
         (
@@ -217,6 +240,9 @@ mod tests {
         )
     }
 
+    /// Any band pixel across at most MAX_GAP_PX no-data pixels joins the mask; across a wider
+    /// gap, up to MAX_GAP_M (7 px at 1 m here), only a surface at the near side's depth does
+    /// (a finger beyond its lost knuckles), not one 6 cm behind (another body part in the band).
     #[test]
     fn the_mask_bridges_narrow_no_data_gaps_only() {
         let roi = Roi {
@@ -226,14 +252,19 @@ mod tests {
             h: 20,
         };
         let band = |_: usize, d: u16| d > 0 && d < 1100;
-        for gap in 1..=MAX_GAP_PX + 2 {
-            let (f, k) = split(gap);
-            let m = band_component(&f, &k, &roi, band, (5, 10), 3).unwrap();
-            let far_side = m[10 * 40 + 25];
-            assert_eq!(far_side, gap <= MAX_GAP_PX, "gap of {gap} px");
-            // The bridged pixels join the mask; the background never does.
-            assert_eq!(m[10 * 40 + 12], gap <= MAX_GAP_PX, "gap of {gap} px");
-            assert!(!m[2 * 40 + 5] && !m[10 * 40 + 35]);
+        let long = (MAX_GAP_M * 365.0 / 1.0) as usize;
+        assert_eq!(long, 7);
+        for (far_mm, widest) in [(1000u16, long), (1008, long), (1060, MAX_GAP_PX)] {
+            for gap in 1..=long + 2 {
+                let (f, k) = split(gap, far_mm);
+                let m = band_component(&f, &k, &roi, band, (5, 10), 3).unwrap();
+                let far_side = m[10 * 40 + 25];
+                let bridged = gap <= widest;
+                assert_eq!(far_side, bridged, "gap of {gap} px to {far_mm} mm");
+                // The bridged pixels join the mask; the background never does.
+                assert_eq!(m[10 * 40 + 12], bridged, "gap of {gap} px to {far_mm} mm");
+                assert!(!m[2 * 40 + 5] && !m[10 * 40 + 35]);
+            }
         }
     }
 }
