@@ -221,6 +221,9 @@ pub struct OperatorPose {
     pub hands: [(HandPose, HandModel); 2],
     /// How far a hand target was out of the arm's reach (m), 0 when reachable.
     pub reach_shortfall: f64,
+    /// The larger of the two hands' wrist bends (forearm to hand direction), degrees: above
+    /// [`MAX_WRIST_BEND_DEG`] where no elbow position gives a wrist that bends so little.
+    pub wrist_bend_deg: f64,
 }
 
 #[derive(Clone, Copy)]
@@ -397,7 +400,8 @@ fn two_bone(s: DVec3, w: DVec3, l1: f64, l2: f64, pole: DVec3) -> (DVec3, DVec3,
 /// The arm whose elbow is nearest the preferred `pole` on the circle the elbow can take about the
 /// shoulder–wrist line, among those that bend the wrist by at most [`MAX_WRIST_BEND_DEG`] and
 /// keep the elbow no nearer the camera (at `cam`) than the wrist; where none does (a hand
-/// pointing back at the body), the preferred pole's arm. A plain two-bone arm with a fixed pole
+/// pointing back at the body), the preferred pole's arm ([`OperatorPose::wrist_bend_deg`] says
+/// so; the randomizer redraws such a pose). A plain two-bone arm with a fixed pole
 /// bends a raised hand pointing down, or a hand pointing across the body, by up to 150°, which
 /// no wrist does; an elbow turned toward the camera would stand in front of the hand.
 fn plausible_arm(
@@ -505,6 +509,7 @@ pub fn pose(cfg: &OperatorConfig, t: f64, cam: DVec3) -> OperatorPose {
     let mut hands = Vec::with_capacity(2);
     let mut ranges = [(0, 0); 2];
     let mut shortfall: f64 = 0.0;
+    let mut wrist_bend: f64 = 0.0;
     for (hi, side) in [Side::Right, Side::Left].into_iter().enumerate() {
         let lowered = |g: Gesture| KeyPose {
             palm: b.shoulder(side) - b.up * 0.58 * k + b.fwd * 0.06,
@@ -537,6 +542,7 @@ pub fn pose(cfg: &OperatorConfig, t: f64, cam: DVec3) -> OperatorPose {
                 .acos()
         };
         let arm = plausible_arm((sh, wrist, cam), (upper, fore), pole, bend);
+        wrist_bend = wrist_bend.max(bend(arm).to_degrees());
         let (elbow, wrist2, short) = arm;
         shortfall = shortfall.max(short);
         palm += wrist2 - wrist;
@@ -588,6 +594,7 @@ pub fn pose(cfg: &OperatorConfig, t: f64, cam: DVec3) -> OperatorPose {
         joints,
         hands: [right, left],
         reach_shortfall: shortfall,
+        wrist_bend_deg: wrist_bend,
     }
 }
 

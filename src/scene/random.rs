@@ -35,7 +35,10 @@
 //!   face.
 //!
 //! A draw is rejected (and the seed's next draw taken) where the operator could not do the
-//! teach-in: a target out of reach, a target or the pointing fingertip hidden from the camera,
+//! teach-in: a target out of reach, a pointing hand that no elbow position lets the wrist hold
+//! within 90° of the forearm (a wrist flexes by about 80° at most: Ryu et al., "Functional ranges of
+//! motion of the wrist joint", J. Hand Surg. 16A, 1991), a target or the pointing fingertip
+//! hidden from the camera,
 //! a joint the safety gate reads leaving the image, or the navel hidden behind the bench (the
 //! gate, failing closed, would hold the teach-in paused; an operator is told to stand where the
 //! camera sees the waist).
@@ -47,6 +50,11 @@ use super::config::{
 use crate::frame::Intrinsics;
 use crate::rng::Rng;
 use glam::DVec3;
+
+/// How far beyond [`super::operator::MAX_WRIST_BEND_DEG`] a key pose's wrist may bend before
+/// the draw is redrawn, degrees: the arm model searches elbow positions in 5° steps, and a
+/// pose it accepts bends by at most the limit, so anything beyond this is its fallback.
+pub const WRIST_BEND_SLACK_DEG: f64 = 0.5;
 
 /// How the operator points.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
@@ -623,6 +631,12 @@ fn try_generate(seed: u64, attempt: u64) -> Option<RandomScene> {
     if scene.max_reach_shortfall() > 0.02 {
         return None;
     }
+    // Nor bend the wrist beyond what a wrist does: where no elbow position keeps a pointing
+    // hand within the arm model's wrist limit (a hand pointing back toward the shoulder), the
+    // renderer falls back to a wrist bent by up to 145°.
+    if scene.max_wrist_bend_deg() > super::operator::MAX_WRIST_BEND_DEG + WRIST_BEND_SLACK_DEG {
+        return None;
+    }
     scene.true_edge()?;
     // An operator stands where the camera sees the joints the safety gate reads.
     if scene
@@ -704,9 +718,11 @@ mod tests {
     /// direction), over 20 seeds at 0.1 s steps. A wrist flexes by 80–90°. With a fixed elbow
     /// pole, 16 % of poses bent a wrist beyond 90° and the worst by 154°; the arm now turns its
     /// elbow about the shoulder–wrist line until the wrist bends by at most 90°, keeping the
-    /// elbow no nearer the camera than the wrist. What is left are hands that point back at the
-    /// body, where no such elbow exists (3.7 % of poses beyond 90°, the worst 121° when
-    /// written); the test fails if the renderer's arms get worse.
+    /// elbow no nearer the camera than the wrist. Where no such elbow exists (a hand pointing
+    /// back at the body: 13 % of tuning draws 0–139, 145° the worst), the draw is redrawn, so
+    /// every key pose stays within the limit; between keys the interpolated hand may briefly
+    /// bend further (2.4 % of poses beyond 90°, the worst 121° when written, against 3.7 % before
+    /// the redraw). The test fails if the renderer's arms get worse.
     #[test]
     fn wrist_bends_stay_within_their_measured_bounds() {
         let mut worst: f64 = 0.0;
@@ -716,6 +732,11 @@ mod tests {
             let scene = super::super::Scene::from_config(r.cfg.clone(), std::path::Path::new("r"))
                 .unwrap_or_else(|e| panic!("seed {seed}: {e}"));
             let op = r.cfg.operator.as_ref().unwrap();
+            let keys = scene.max_wrist_bend_deg();
+            assert!(
+                keys <= super::super::operator::MAX_WRIST_BEND_DEG + WRIST_BEND_SLACK_DEG,
+                "seed {seed}: a key pose bends a wrist by {keys:.1}°"
+            );
             let n = (r.cfg.duration_s * 10.0) as usize;
             for i in 0..n {
                 let pose = super::super::operator::pose(op, i as f64 * 0.1, scene.cam);

@@ -389,4 +389,15 @@ impl Scene {
             .map(|k| operator::pose(op, k.t, self.cam).reach_shortfall)
             .fold(0.0, f64::max)
     }
+
+    /// The largest wrist bend of the operator's key poses, degrees (0 without an operator).
+    pub fn max_wrist_bend_deg(&self) -> f64 {
+        let Some(op) = &self.cfg.operator else {
+            return 0.0;
+        };
+        op.keys
+            .iter()
+            .map(|k| operator::pose(op, k.t, self.cam).wrist_bend_deg)
+            .fold(0.0, f64::max)
+    }
 }
