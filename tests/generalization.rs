@@ -141,10 +141,12 @@ fn randomized_teach_in_structured_light_hover() {
 // edge was rejected (tuning seeds 25 and 35); the seed now gives way to the ray's hit when it
 // grows the face just taught and the ray's does not. In seed 35 the ray's hit lies a few px inside
 // the face's silhouette, where the paper's mean seed plane grows nothing ("region grown ... has
-// 0 pixels"); the consensus seed plane that follows a failed mean grows the face.
+// 0 pixels"); the consensus seed plane that follows a failed mean grows the face. (Seed 25's
+// draw bent the wrist by 104° and is redrawn since the randomizer's wrist limit; its new draw,
+// a contact-holes hover that needs no give-way, stays as a second contact-holes hover case.)
 
 #[test]
-fn randomized_teach_in_hovering_near_the_taught_face_contact_holes() {
+fn randomized_teach_in_contact_holes_hover_second_draw() {
     teaches(25, "contact_holes", "hover");
 }
 
