@@ -95,7 +95,8 @@ pub(super) fn detect_at_joint(
 pub const PALM_NEAR_JOINT_M: f64 = 0.08;
 
 /// The 8-connected component of `band` pixels in the ROI nearest to `near` (within `search` px),
-/// bridging gaps of up to [`MAX_GAP_PX`] no-data pixels along rows and columns.
+/// bridging gaps of up to [`MAX_GAP_PX`] no-data pixels along rows and columns, and of up to
+/// [`MAX_GAP_M`] onto a pixel within [`MAX_GAP_DZ_M`] of the depth the gap leaves.
 pub(super) fn band_component(
     frame: &Frame,
     k: &Intrinsics,
