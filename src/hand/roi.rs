@@ -132,11 +132,11 @@ pub(super) fn band_component(
         }
     }
     let (sx, sy) = seed?;
-    let nodata = |x: usize, y: usize| frame.depth[(roi.y0 + y) * w + roi.x0 + x] == 0;
+    let depth_at = |x: usize, y: usize| frame.depth[(roi.y0 + y) * w + roi.x0 + x] as f64 / 1000.0;
+    let nodata = |x: usize, y: usize| depth_at(x, y) == 0.0;
     let mut mask = vec![false; roi.w * roi.h];
     let mut stack = vec![(sx, sy)];
     mask[sy * roi.w + sx] = true;
-    let depth_at = |x: usize, y: usize| frame.depth[(roi.y0 + y) * w + roi.x0 + x] as f64 / 1000.0;
     while let Some((x, y)) = stack.pop() {
         // The longest jump from here: MAX_GAP_PX no-data pixels onto any band pixel, or up to
         // MAX_GAP_M onto a surface at this pixel's depth.

@@ -380,24 +380,25 @@ impl Scene {
         })
     }
 
+    /// How far the operator's key poses fall short of their hand targets at most, metres (0
+    /// without an operator).
     pub fn max_reach_shortfall(&self) -> f64 {
-        let Some(op) = &self.cfg.operator else {
-            return 0.0;
-        };
-        op.keys
-            .iter()
-            .map(|k| operator::pose(op, k.t, self.cam).reach_shortfall)
-            .fold(0.0, f64::max)
+        self.key_pose_max(|p| p.reach_shortfall)
     }
 
     /// The largest wrist bend of the operator's key poses, degrees (0 without an operator).
     pub fn max_wrist_bend_deg(&self) -> f64 {
+        self.key_pose_max(|p| p.wrist_bend_deg)
+    }
+
+    /// The largest `f` over the operator's poses at its keys (0 without an operator).
+    fn key_pose_max(&self, f: impl Fn(&operator::OperatorPose) -> f64) -> f64 {
         let Some(op) = &self.cfg.operator else {
             return 0.0;
         };
         op.keys
             .iter()
-            .map(|k| operator::pose(op, k.t, self.cam).wrist_bend_deg)
+            .map(|k| f(&operator::pose(op, k.t, self.cam)))
             .fold(0.0, f64::max)
     }
 }
