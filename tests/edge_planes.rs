@@ -500,3 +500,55 @@ fn a_seed_patch_straddling_a_silhouette_grows_the_face() {
         }
     }
 }
+
+/// Where the edge points bunch at one end of an edge (the regions touch only past a contact's
+/// holes there, and spill a little beyond the corner), the middle of the edge points lies at
+/// the face's end, where the face's own pixels beside the line are too few to be read as the
+/// face. The face's extent is then walked from the middle of its own pixels beside the line,
+/// and both ends are the face's (within the clean bound of the test above). Walked only from
+/// the middle of the edge points, the face was not seen at all, and the ends were the bunched
+/// points' range: 31 cm short at one end (held-out randomized seed 10111 did this: 158 mm).
+#[test]
+fn ends_hold_where_the_edge_points_bunch_at_one_end() {
+    let gp = GrowParams::default();
+    let ep = EdgeParams::default();
+    let nf = face_on_bench(|_, _| None, false);
+    let (e, [ra, rb]) = edge_from_seeds(
+        &nf,
+        [(140, 210), (140, 260)],
+        Grower::Parallel,
+        &gp,
+        &ep,
+        None,
+    )
+    .unwrap();
+    let l = e.accurate.line;
+    let truth = [[-0.25, 0.5, 1.5], [FACE_END_X, 0.5, 1.5]];
+    let (t_left, t_right) = (l.param(truth[0]), l.param(truth[1]));
+    let dir = (t_right - t_left).signum();
+    // The points: from 4 cm inside the right end to 2.5 cm beyond it; their middle 5 mm beyond.
+    let pts = {
+        let (a, b) = (t_right - dir * 0.04, t_right + dir * 0.025);
+        (a.min(b), a.max(b))
+    };
+    let t_mid = t_right + dir * 0.005;
+    let (lo, hi) = pointpath::edge::ends::extent_ends(
+        &nf,
+        &ra,
+        &rb,
+        &e.planes[0],
+        &e.planes[1],
+        &l,
+        t_mid,
+        pts,
+    )
+    .expect("an extent");
+    let (want_lo, want_hi) = (t_left.min(t_right), t_left.max(t_right));
+    for (got, want, end) in [(lo, want_lo, "lower"), (hi, want_hi, "upper")] {
+        let err_mm = (got - want).abs() * 1000.0;
+        assert!(
+            err_mm <= 2.6,
+            "the {end} end is {err_mm:.1} mm off ({got:.4} against {want:.4}; points {pts:.3?})"
+        );
+    }
+}

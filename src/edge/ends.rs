@@ -337,6 +337,35 @@ pub fn into_face(
     arr(if balance < 0 { -s } else { s })
 }
 
+/// The median parameter along `l` of the pixels of `region` that lie between `r0` and `r1`
+/// metres from it in the direction `into` (the face's own pixels beside the edge); `None`
+/// when there are none.
+pub fn face_middle(
+    nf: &NormalFrame,
+    region: &Region,
+    l: &Line,
+    into: [f64; 3],
+    (r0, r1): (f64, f64),
+) -> Option<f64> {
+    let (p0, d, s) = (v(l.point), v(l.direction), v(into));
+    let mut along: Vec<f64> = nf
+        .vertices
+        .iter()
+        .enumerate()
+        .filter(|(i, q)| region.mask[*i] && q[3] > 0.0)
+        .filter_map(|(_, q)| {
+            let rel = super::line::vertex(*q) - p0;
+            let across = rel.dot(&s);
+            (across >= r0 && across <= r1).then(|| rel.dot(&d))
+        })
+        .collect();
+    if along.is_empty() {
+        return None;
+    }
+    along.sort_by(|a, b| a.total_cmp(b));
+    Some(along[along.len() / 2])
+}
+
 /// The accurate variant's ends from the faces' own extent along the line: each face's pixels
 /// beside the line ([`face_extent`]), 3 to 9 pixels (at least 1.2 to 3.7 cm) from it, beyond
 /// the crease's mixed pixels, holes and rounded normals; the edge runs where both faces are,
@@ -366,7 +395,17 @@ pub fn extent_ends(
     for (region, fp) in [(a, pa), (b, pb)] {
         let into = into_face(nf, region, &fp.plane, l, r1, pts);
         let tol = (3.0 * fp.rms_m).max(0.004);
-        if let Some(e) = face_extent(nf, &fp.plane, l, into, tol, (r0, r1), t_mid, gap) {
+        // Walked from the middle of the edge points; where the face is not seen there (the
+        // points bunch at one end of the edge, where the regions touch past a contact's holes,
+        // and the middle lies beyond the face's end), from the middle of the face's own
+        // pixels beside the line.
+        let extent = |from: f64| face_extent(nf, &fp.plane, l, into, tol, (r0, r1), from, gap);
+        let e = extent(t_mid).or_else(|| {
+            face_middle(nf, region, l, into, (r0, r1))
+                .filter(|m| (m - t_mid).abs() > gap)
+                .and_then(extent)
+        });
+        if let Some(e) = e {
             ext.push((e, into));
         }
     }
