@@ -155,6 +155,14 @@ fn randomized_teach_in_hovering_near_the_taught_face_footprint() {
     teaches(35, "footprint", "hover");
 }
 
+// A closing hand that reads `point` now and then (a knuckle 15–20 cm from the finger) until
+// the debouncer publishes `fist`: the seed is the hold's steady tip, not those (tuning seed 91
+// seeded its second plane on the wall).
+#[test]
+fn randomized_teach_in_false_points_while_the_hand_closes() {
+    teaches(91, "footprint", "hover");
+}
+
 /// Raw gestures of the pointing hand over a randomized scene's raised, visible frames, with
 /// the background learned as the teach loop learns it: (point read as point, point frames,
 /// fist read as fist, fist frames).

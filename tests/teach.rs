@@ -162,6 +162,58 @@ fn the_confirmed_ray_is_the_holds_mean_direction_not_one_frames() {
     );
 }
 
+/// A hold of 30 pointing frames, then a closing hand that reads `point` in one frame of every
+/// five (its "tip" 18 cm from the finger: a knuckle or the other arm), 11 times, so that the
+/// fists never run long enough to publish `fist` (tuning seed 91's closing hand read 11 such
+/// points in 29 frames and seeded its second plane on the wall). The seed is the finger's tip: the medoid of
+/// the hold's frames. Where only the last 15 pointing frames were kept, 11 of them were the
+/// false ones and the seed was one of those.
+#[test]
+fn false_points_on_the_closing_hand_do_not_move_the_seed() {
+    let mut sm = StateMachine::new(TeachParams::default());
+    let mut i = 0;
+    run(&mut sm, 6, true, Some(Gesture::Fist), 200.0, &mut i);
+    let (finger, other) = ([0.0, 0.0, 1.5], [0.15, -0.1, 1.45]);
+    let mut push = |sm: &mut StateMachine, g: Gesture, p: [f64; 3], px: f64| {
+        let mut h = hand(Some(g), 200.0);
+        if let Some(t) = h.pointing.as_mut() {
+            (t.p, t.px) = (p, [px, 100.0]);
+        }
+        let a = sm.step(&frame(i, true), Some(&h), 512);
+        i += 1;
+        a
+    };
+    for _ in 0..30 {
+        push(&mut sm, Gesture::Point, finger, 230.0);
+    }
+    let debounce = TeachParams::default().debounce;
+    let mut false_points = 0;
+    let mut closing = 0;
+    while false_points < 11 {
+        // Runs of fists one shorter than the debounce, each broken by one false point.
+        for _ in 0..debounce - 1 {
+            assert!(push(&mut sm, Gesture::Fist, finger, 0.0).is_empty());
+            closing += 1;
+        }
+        assert!(push(&mut sm, Gesture::Point, other, 330.0).is_empty());
+        false_points += 1;
+        closing += 1;
+    }
+    assert_eq!(
+        sm.gesture(),
+        Some(Gesture::Point),
+        "fist is not published yet"
+    );
+    let mut saved = Vec::new();
+    for _ in 0..debounce {
+        saved.extend(push(&mut sm, Gesture::Fist, finger, 0.0));
+    }
+    assert!(
+        matches!(saved.as_slice(), [Action::SavePlane { tip_px, tip_p, .. }] if tip_px[0] == 230.0 && *tip_p == finger),
+        "{saved:?} (after {closing} closing frames)"
+    );
+}
+
 #[test]
 fn menu_selects_a_tile_by_hand_position_and_fist_confirms() {
     let mut sm = StateMachine::new(TeachParams::default());

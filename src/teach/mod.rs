@@ -557,18 +557,22 @@ impl StateMachine {
 /// origin behind the tip (metres, camera frame).
 pub type PointingTips = std::collections::VecDeque<([f64; 2], [f64; 3], [f64; 3])>;
 
-/// Pointing frames kept for the seed (0.5 s at 30 frames/s).
-pub const TIP_HISTORY: usize = 15;
+/// Pointing frames kept for the seed: the last 3 s of a hold at 30 frames/s (a hold is rarely
+/// longer: the randomized teach-ins point for 1.0–1.4 s).
+pub const TIP_HISTORY: usize = 90;
 
 /// The steady tip of a pointing: the medoid (the tip with the least summed 3D distance to the
-/// others) of the last [`TIP_HISTORY`] pointing frames. The frames as the hand closes into the
-/// confirming fist still read `point` for a few frames with the tip on a curling finger or a
-/// knuckle; the medoid is one of the steady frames while they are the majority.
+/// others) of the hold's pointing frames (its last [`TIP_HISTORY`]). The frames as the hand
+/// closes into the confirming fist still read `point` now and then with the tip on a curling
+/// finger, a knuckle or the other arm, until the debouncer publishes `fist`; the medoid is one
+/// of the steady frames while they are the majority of the hold. (Over the last 15 frames
+/// only, they were not: tuning seed 91's closed hand read `point` in 11 of the 29 frames before
+/// `fist` was published, 15–20 cm from the finger, and the seed fell on the wall.)
 ///
 /// Its ray (`ray_from`, behind the tip) runs along the mean of the frames' pointing directions
 /// within [`RAY_AGREE_DEG`] of their medoid direction, not along that one frame's: a finger's
 /// axis fitted to one frame's pixels is off by 3–5° (median on randomized teach-ins; the noise of
-/// a few dozen finger pixels), the mean of a hold's 15 by about 1°, and hovering 20 cm from a
+/// a few dozen finger pixels), the mean of a hold's frames by about 1°, and hovering 20 cm from a
 /// face seen at a grazing angle, 4° moves the ray's hit by centimetres along the face.
 pub fn steady_tip(tips: &PointingTips) -> Option<([f64; 2], [f64; 3], [f64; 3])> {
     let v = |a: [f64; 3]| nalgebra::Vector3::from(a);
