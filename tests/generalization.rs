@@ -155,6 +155,16 @@ fn randomized_teach_in_hovering_near_the_taught_face_footprint() {
     teaches(35, "footprint", "hover");
 }
 
+// Hovering 38 cm above a face, pointing down in front of the chest: the background has
+// learned the hand and the torso behind it while they held still, and the seed snapped from the
+// hand's learned pixels onto the chest, which grew as the second "face" (tuning seed 124: no
+// shared boundary). The operator's trunk (the skeleton's spine, `teach::seed::Trunk`) is never
+// a seed; the pointing ray's hit is.
+#[test]
+fn randomized_teach_in_pointing_down_in_front_of_the_chest() {
+    teaches(124, "footprint", "hover");
+}
+
 // A closing hand that reads `point` now and then (a knuckle 15–20 cm from the finger) until
 // the debouncer publishes `fist`: the seed is the hold's steady tip, not those (tuning seed 91
 // seeded its second plane on the wall).

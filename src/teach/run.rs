@@ -166,6 +166,8 @@ pub struct Teacher {
     bg: Background,
     hands: HandSelector,
     nf: Option<NormalFrame>,
+    /// The operator's trunk in the latest frame with a skeleton (seeds never lie on it).
+    trunk: Option<super::seed::Trunk>,
     /// Background frames the normal frame was built from (rebuilt when the background moved on).
     nf_frames: usize,
     planes: Vec<SavedPlane>,
@@ -226,6 +228,7 @@ impl Teacher {
             builder,
             grower,
             nf: None,
+            trunk: None,
             nf_frames: usize::MAX,
             planes: Vec::new(),
             edge: None,
@@ -363,6 +366,9 @@ impl Teacher {
         let bg = (self.bg.frames() > 0).then_some(&self.bg);
         let dets = detect_bg(f, &self.k, &self.o.hand, bg);
         let primary = self.hands.choose(&dets);
+        if let Some(t) = f.bodies.first().and_then(super::seed::Trunk::of) {
+            self.trunk = Some(t);
+        }
         let actions = self.sm.step(f, primary, self.k.width);
         if self.o.view_png.is_some() || self.display.is_some() || self.recorder.is_some() {
             self.shown_hand = primary.cloned();
@@ -459,8 +465,10 @@ impl Teacher {
                     return Ok(());
                 }
                 let patch = self.o.grow.seed_patch as i64;
+                let trunk = self.trunk.clone();
+                let trunk = trunk.as_ref();
                 let nf = self.normal_frame()?;
-                let choice = super::seed::choose(nf, tip_px, tip_p, ray_from);
+                let choice = super::seed::choose(nf, tip_px, tip_p, ray_from, trunk);
                 let snap = |px: [f64; 2]| {
                     super::seed::snap(
                         nf,
@@ -471,6 +479,34 @@ impl Teacher {
                 };
                 let (mut seed, mut from) = (snap(choice.px), choice.from);
                 let other = choice.other.map(|(px, f)| (snap(px), f));
+                let on_body = |s: (i64, i64)| {
+                    trunk.is_some_and(|b| {
+                        super::seed::vertex_at(nf, [s.0 as f64, s.1 as f64])
+                            .is_some_and(|p| b.contains(p))
+                    })
+                };
+                // A seed snapped onto the body (the candidate was the hand itself, learned into
+                // the background while it held still, next to the chest) gives way to the
+                // other candidate.
+                if on_body(seed) {
+                    if let Some((s2, f2)) = other.filter(|(s2, _)| !on_body(*s2)) {
+                        (seed, from) = (s2, f2);
+                    }
+                }
+                if on_body(seed) {
+                    let message = format!(
+                        "seed ({}, {}) is on the operator's body (within {:.0} cm of the spine): point at the workpiece",
+                        seed.0,
+                        seed.1,
+                        super::seed::BODY_RADIUS_M * 100.0
+                    );
+                    self.sm.event(
+                        t,
+                        "error",
+                        serde_json::json!({"message": message, "seed": [seed.0, seed.1]}),
+                    );
+                    return Ok(());
+                }
                 let mut grown = self.grow(seed);
                 let mut gave_way = false;
                 // Each face is taught once in turn: a seed that grows the face just taught,

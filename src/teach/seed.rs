@@ -1,6 +1,7 @@
 //! Where a confirmed pointing's plane grows from: where the pointing ray meets the surface near
 //! the tip, else the surface nearest the fingertip, then snapped to the most planar
-//! seed patch nearby, so a seed near a face's edge does not straddle two faces.
+//! seed patch nearby, so a seed near a face's edge does not straddle two faces. Never the
+//! operator's own body ([`Trunk`]).
 
 use crate::frame::Intrinsics;
 use crate::normal_frame::NormalFrame;
@@ -26,10 +27,64 @@ fn surface_at(nf: &NormalFrame, u: f64, v: f64) -> f64 {
     nf.depth_mm[(y as u32 * k.width + x as u32) as usize] as f64 / 1000.0
 }
 
+/// Surface points nearer than this to the operator's spine (metres) are the operator's own
+/// body, never a workpiece face. The background learns a torso that stands still, and a seed
+/// near a hand held in front of it can land on it (tuning seed 124: the seed snapped from the
+/// hand's own learned pixels onto the chest, which grew as its second plane). A torso is at
+/// most about 40 cm wide (the 95th percentile of hip breadth, 41 cm for US men and 44 cm for
+/// women, sitting: Pheasant's anthropometry tables) and less deep than wide, and the
+/// skeleton's spine joints lie inside it; the pointed targets of randomized draws 0–999 lie at
+/// least 27 cm from the spine (1 % of them nearer than 36 cm).
+pub const BODY_RADIUS_M: f64 = 0.2;
+
+/// The operator's trunk: the polyline of a skeleton's spine joints (SpineBase, SpineMid,
+/// SpineShoulder, Neck, Head, those present and not `not_tracked`), camera frame.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Trunk(Vec<[f64; 3]>);
+
+impl Trunk {
+    /// The trunk of `body`; `None` with fewer than two spine joints.
+    pub fn of(body: &crate::frame::Body) -> Option<Trunk> {
+        let chain: Vec<[f64; 3]> = ["SpineBase", "SpineMid", "SpineShoulder", "Neck", "Head"]
+            .iter()
+            .filter_map(|n| body.tracked(n).map(|j| j.p))
+            .filter(|p| p.iter().all(|c| c.is_finite()))
+            .collect();
+        (chain.len() >= 2).then_some(Trunk(chain))
+    }
+
+    /// Whether `p` lies within [`BODY_RADIUS_M`] of the spine.
+    pub fn contains(&self, p: [f64; 3]) -> bool {
+        let v = |a: [f64; 3]| nalgebra::Vector3::from(a);
+        self.0.windows(2).any(|w| {
+            let (a, ab) = (v(w[0]), v(w[1]) - v(w[0]));
+            let t = ((v(p) - a).dot(&ab) / ab.norm_squared().max(1e-12)).clamp(0.0, 1.0);
+            (a + ab * t - v(p)).norm() < BODY_RADIUS_M
+        })
+    }
+}
+
+/// The vertex of the pixel nearest `px`, when it has depth.
+pub fn vertex_at(nf: &NormalFrame, px: [f64; 2]) -> Option<[f64; 3]> {
+    let k = &nf.k;
+    let (x, y) = (px[0].round() as i64, px[1].round() as i64);
+    if x < 0 || y < 0 || x >= k.width as i64 || y >= k.height as i64 {
+        return None;
+    }
+    let q = nf.vertices[(y as u32 * k.width + x as u32) as usize];
+    (q[3] > 0.0).then(|| [q[0] as f64, q[1] as f64, q[2] as f64])
+}
+
 /// Marches the ray from `tip` along unit `dir` (camera frame, metres) over the background
 /// surface of `nf` until it reaches it; the pixel there and the distance along the ray. The
-/// march starts 1 cm beyond the tip (past the finger's own background pixel).
-pub fn ray_to_surface(nf: &NormalFrame, tip: [f64; 3], dir: [f64; 3]) -> Option<([f64; 2], f64)> {
+/// march starts 1 cm beyond the tip (past the finger's own background pixel). A ray that
+/// reaches the operator's `trunk` first meets no face: `None`.
+pub fn ray_to_surface(
+    nf: &NormalFrame,
+    tip: [f64; 3],
+    dir: [f64; 3],
+    trunk: Option<&Trunk>,
+) -> Option<([f64; 2], f64)> {
     let k: &Intrinsics = &nf.k;
     let mut s = 0.01;
     while s < 1.5 {
@@ -44,7 +99,9 @@ pub fn ray_to_surface(nf: &NormalFrame, tip: [f64; 3], dir: [f64; 3]) -> Option<
         }
         let z = surface_at(nf, u, v);
         if z > 0.0 && q[2] >= z - 0.005 {
-            return Some(([u, v], s));
+            let on_body =
+                trunk.is_some_and(|b| vertex_at(nf, [u, v]).is_some_and(|p| b.contains(p)));
+            return (!on_body).then_some(([u, v], s));
         }
         s += 0.004;
     }
@@ -52,8 +109,13 @@ pub fn ray_to_surface(nf: &NormalFrame, tip: [f64; 3], dir: [f64; 3]) -> Option<
 }
 
 /// The surface pixel of `nf` nearest in 3D to `p` among those within `radius_m` of it (searched
-/// in the image around `p`'s projection), with its distance.
-pub fn nearest_surface(nf: &NormalFrame, p: [f64; 3], radius_m: f64) -> Option<([f64; 2], f64)> {
+/// in the image around `p`'s projection) and off the operator's `trunk`, with its distance.
+pub fn nearest_surface(
+    nf: &NormalFrame,
+    p: [f64; 3],
+    radius_m: f64,
+    trunk: Option<&Trunk>,
+) -> Option<([f64; 2], f64)> {
     let k = &nf.k;
     let [u, v] = k.project(p)?;
     let r = (radius_m * k.fx / p[2]).ceil() as i64;
@@ -70,7 +132,11 @@ pub fn nearest_surface(nf: &NormalFrame, p: [f64; 3], radius_m: f64) -> Option<(
                 + (q[1] as f64 - p[1]).powi(2)
                 + (q[2] as f64 - p[2]).powi(2))
             .sqrt();
-            if d <= radius_m && best.is_none_or(|b| d < b.1) {
+            let qp = [q[0] as f64, q[1] as f64, q[2] as f64];
+            if d <= radius_m
+                && best.is_none_or(|b| d < b.1)
+                && !trunk.is_some_and(|b| b.contains(qp))
+            {
                 best = Some(([x as f64, y as f64], d));
             }
         }
@@ -104,9 +170,15 @@ pub struct Choice {
 /// else the surface pixel nearest the fingertip in 3D; the fingertip's own pixel when there is
 /// neither. The seed is labelled a fingertip seed within [`TOUCH_M`] of the tip. Near a face's
 /// edge, a finger a few centimetres off is about as near the other face, while its direction
-/// names the face it points at.
-pub fn choose(nf: &NormalFrame, tip_px: [f64; 2], tip_p: [f64; 3], ray_from: [f64; 3]) -> Choice {
-    let nearest = nearest_surface(nf, tip_p, TOUCH_M);
+/// names the face it points at. Neither candidate lies on the operator's `trunk`.
+pub fn choose(
+    nf: &NormalFrame,
+    tip_px: [f64; 2],
+    tip_p: [f64; 3],
+    ray_from: [f64; 3],
+    trunk: Option<&Trunk>,
+) -> Choice {
+    let nearest = nearest_surface(nf, tip_p, TOUCH_M, trunk);
     let d = [
         tip_p[0] - ray_from[0],
         tip_p[1] - ray_from[1],
@@ -114,7 +186,7 @@ pub fn choose(nf: &NormalFrame, tip_px: [f64; 2], tip_p: [f64; 3], ray_from: [f6
     ];
     let l = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
     let ray = (l > 1e-4)
-        .then(|| ray_to_surface(nf, tip_p, [d[0] / l, d[1] / l, d[2] / l]))
+        .then(|| ray_to_surface(nf, tip_p, [d[0] / l, d[1] / l, d[2] / l], trunk))
         .flatten();
     let ray_seed = ray.map(|(px, s)| {
         let from = if s <= TOUCH_M {
@@ -232,5 +304,54 @@ mod tests {
         // Nothing valid nearby: the pointed pixel, for the grower to reject by name.
         nf.normals.iter_mut().for_each(|q| q[3] = 0.0);
         assert_eq!(snap(&nf, (9, 15), 4, 5), (9, 15));
+    }
+
+    /// A hand pointing down at a bench in front of the operator's chest, its fingertip 2 cm in
+    /// front of the chest (the background has learned the torso, 15 cm in front of the spine;
+    /// the bench is 25 cm in front of it). The chest is the surface nearest the tip, and without
+    /// the operator's trunk it is the seed; with it, the seed is where the ray meets the bench.
+    #[test]
+    fn the_operators_chest_is_never_the_seed() {
+        let k = crate::frame::Intrinsics::centred(80, 60, 100.0);
+        let n = k.len();
+        let z_at = |v: usize| if v < 30 { 1.6 } else { 1.5 };
+        let mut nf = NormalFrame {
+            k,
+            depth_mm: vec![0.0; n],
+            vertices: vec![[0.0; 4]; n],
+            normals: vec![[0.0, 0.0, -1.0, 1.0]; n],
+        };
+        for i in 0..n {
+            let (u, v) = ((i % 80) as f64, i / 80);
+            let z = z_at(v);
+            nf.depth_mm[i] = (z * 1000.0) as f32;
+            nf.vertices[i] = [
+                ((u - k.cx) / k.fx * z) as f32,
+                ((v as f64 - k.cy) / k.fy * z) as f32,
+                z as f32,
+                1.0,
+            ];
+        }
+        let z_tip = 1.58;
+        let tip_px = [40.0, 20.0];
+        let tip = [
+            (tip_px[0] - k.cx) / k.fx * z_tip,
+            (tip_px[1] - k.cy) / k.fy * z_tip,
+            z_tip,
+        ];
+        let from = [tip[0], tip[1] - 0.05, tip[2]];
+        let trunk = Trunk(vec![[tip[0], -0.5, 1.75], [tip[0], 0.2, 1.75]]);
+        let bare = choose(&nf, tip_px, tip, from, None);
+        assert_eq!(bare.from, SeedFrom::Fingertip, "{bare:?}");
+        assert!(
+            bare.px[1].round() < 30.0,
+            "without the trunk, the chest: {bare:?}"
+        );
+        let c = choose(&nf, tip_px, tip, from, Some(&trunk));
+        assert_eq!(c.from, SeedFrom::PointingRay, "{c:?}");
+        assert!(c.px[1].round() >= 30.0, "with the trunk, the bench: {c:?}");
+        assert!((c.px[0] - tip_px[0]).abs() <= 1.0, "{c:?}");
+        let p = vertex_at(&nf, c.px).unwrap();
+        assert!(!trunk.contains(p) && trunk.contains(vertex_at(&nf, bare.px).unwrap()));
     }
 }
