@@ -445,6 +445,9 @@ fn run() -> Result<Option<CliError>, CliError> {
                 frames,
                 preview,
             };
+            for p in sc.pose_problems() {
+                eprintln!("warning: {}: {p}", sc.cfg.name);
+            }
             let n = cli::render(&mut sc, &out, &opts, tty)?;
             println!(
                 "rendered {n} frames of '{}' to {} in {:.1} s",

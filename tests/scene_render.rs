@@ -328,3 +328,57 @@ fn a_seam_scene_session_carries_its_true_seam_and_a_variant_spec_its_material() 
     assert!(s2.truth().unwrap().unwrap().seam.is_none());
     assert!(pointpath::scene::record::open("box_lid/nosuch").is_err());
 }
+
+/// A scene file whose pointing hand points back at the operator (the hand beyond its target,
+/// fingers toward the body): no elbow lets a wrist hold that, the renderer draws the wrist bent
+/// anyway, and `pointpath render` says so on a `warning:` line (the randomizer redraws such a
+/// draw instead). The draw as generated renders without one.
+#[test]
+fn render_warns_of_a_pose_no_wrist_can_hold() {
+    let r = pointpath::scene::random::generate(0);
+    let dir = std::env::temp_dir().join(format!("pp_wrist_{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let mut bad = r.cfg.clone();
+    let op = bad.operator.as_mut().unwrap();
+    let mut turned = 0;
+    for key in &mut op.keys {
+        for hk in [&mut key.right, &mut key.left] {
+            if hk.point_at.is_some() {
+                hk.dir = hk.dir.map(|c| -c);
+                turned += 1;
+            }
+        }
+    }
+    assert!(turned > 0, "the draw has a pointing key");
+    let scene = Scene::from_config(bad.clone(), Path::new("bad")).unwrap();
+    let problems = scene.pose_problems();
+    assert!(
+        problems.iter().any(|p| p.contains("wrist")),
+        "{problems:?} (bend {:.0}°)",
+        scene.max_wrist_bend_deg()
+    );
+    let ok = Scene::from_config(r.cfg.clone(), Path::new("ok")).unwrap();
+    assert!(ok.pose_problems().is_empty(), "{:?}", ok.pose_problems());
+    for (cfg, name, warns) in [(&bad, "bad", true), (&r.cfg, "ok", false)] {
+        let toml_path = dir.join(format!("{name}.toml"));
+        std::fs::write(&toml_path, toml::to_string(cfg).unwrap()).unwrap();
+        let out = std::process::Command::new(env!("CARGO_BIN_EXE_pointpath"))
+            .args([
+                "render",
+                &toml_path.display().to_string(),
+                "--frames",
+                "1",
+                "--out",
+            ])
+            .arg(dir.join(format!("{name}_session")))
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(out.status.success(), "{name}: {err}");
+        let warned = err
+            .lines()
+            .any(|l| l.starts_with("warning:") && l.contains("wrist"));
+        assert_eq!(warned, warns, "{name}: {err}");
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}

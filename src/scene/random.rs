@@ -56,6 +56,9 @@ use glam::DVec3;
 /// pose it accepts bends by at most the limit, so anything beyond this is its fallback.
 pub const WRIST_BEND_SLACK_DEG: f64 = 0.5;
 
+/// How far a key pose's hand may fall short of its target before the draw is redrawn, metres.
+pub const REACH_SLACK_M: f64 = 0.02;
+
 /// How the operator points.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
 #[serde(rename_all = "snake_case")]
@@ -626,15 +629,12 @@ fn try_generate(seed: u64, attempt: u64) -> Option<RandomScene> {
             keys,
         }),
     };
-    // The operator must reach every target (the arm model clamps otherwise).
+    // The operator must reach every target (the arm model clamps otherwise), nor bend the
+    // wrist beyond what a wrist does: where no elbow position keeps a pointing hand within the
+    // arm model's wrist limit (a hand pointing back toward the shoulder), the renderer falls
+    // back to a wrist bent by up to 145° ([`super::Scene::pose_problems`]).
     let scene = super::Scene::from_config(cfg.clone(), std::path::Path::new("random")).ok()?;
-    if scene.max_reach_shortfall() > 0.02 {
-        return None;
-    }
-    // Nor bend the wrist beyond what a wrist does: where no elbow position keeps a pointing
-    // hand within the arm model's wrist limit (a hand pointing back toward the shoulder), the
-    // renderer falls back to a wrist bent by up to 145°.
-    if scene.max_wrist_bend_deg() > super::operator::MAX_WRIST_BEND_DEG + WRIST_BEND_SLACK_DEG {
+    if !scene.pose_problems().is_empty() {
         return None;
     }
     scene.true_edge()?;

@@ -391,6 +391,31 @@ impl Scene {
         self.key_pose_max(|p| p.wrist_bend_deg)
     }
 
+    /// What no operator could do in the key poses: a hand target more than
+    /// [`super::random::REACH_SLACK_M`] out of reach (the arm model stops the hand short of
+    /// it), or a pointing hand that bends the wrist by more than
+    /// [`super::operator::MAX_WRIST_BEND_DEG`] (plus [`super::random::WRIST_BEND_SLACK_DEG`]),
+    /// which the renderer draws anyway. One line each; none for a feasible scene. The
+    /// randomizer redraws such a draw; `pointpath render` warns of a scene file's.
+    pub fn pose_problems(&self) -> Vec<String> {
+        let mut out = Vec::new();
+        let short = self.max_reach_shortfall();
+        if short > super::random::REACH_SLACK_M {
+            out.push(format!(
+                "a hand target lies {:.0} cm beyond the operator's reach: the hand is drawn short of it",
+                short * 100.0
+            ));
+        }
+        let bend = self.max_wrist_bend_deg();
+        if bend > super::operator::MAX_WRIST_BEND_DEG + super::random::WRIST_BEND_SLACK_DEG {
+            out.push(format!(
+                "a key pose bends the operator's wrist by {bend:.0}° (a wrist holds {:.0}° at most): the hand is drawn bent that far anyway; point it away from the shoulder",
+                super::operator::MAX_WRIST_BEND_DEG
+            ));
+        }
+        out
+    }
+
     /// The largest `f` over the operator's poses at its keys (0 without an operator).
     fn key_pose_max(&self, f: impl Fn(&operator::OperatorPose) -> f64) -> f64 {
         let Some(op) = &self.cfg.operator else {
