@@ -383,12 +383,12 @@ impl Scene {
     /// How far the operator's key poses fall short of their hand targets at most, metres (0
     /// without an operator).
     pub fn max_reach_shortfall(&self) -> f64 {
-        self.key_pose_max(|p| p.reach_shortfall)
+        self.key_pose_maxima().0
     }
 
     /// The largest wrist bend of the operator's key poses, degrees (0 without an operator).
     pub fn max_wrist_bend_deg(&self) -> f64 {
-        self.key_pose_max(|p| p.wrist_bend_deg)
+        self.key_pose_maxima().1
     }
 
     /// What no operator could do in the key poses: a hand target more than
@@ -399,14 +399,13 @@ impl Scene {
     /// randomizer redraws such a draw; `pointpath render` warns of a scene file's.
     pub fn pose_problems(&self) -> Vec<String> {
         let mut out = Vec::new();
-        let short = self.max_reach_shortfall();
+        let (short, bend) = self.key_pose_maxima();
         if short > super::random::REACH_SLACK_M {
             out.push(format!(
                 "a hand target lies {:.0} cm beyond the operator's reach: the hand is drawn short of it",
                 short * 100.0
             ));
         }
-        let bend = self.max_wrist_bend_deg();
         if bend > super::operator::MAX_WRIST_BEND_DEG + super::random::WRIST_BEND_SLACK_DEG {
             out.push(format!(
                 "a key pose bends the operator's wrist by {bend:.0}° (a wrist holds {:.0}° at most): the hand is drawn bent that far anyway; point it away from the shoulder",
@@ -416,14 +415,17 @@ impl Scene {
         out
     }
 
-    /// The largest `f` over the operator's poses at its keys (0 without an operator).
-    fn key_pose_max(&self, f: impl Fn(&operator::OperatorPose) -> f64) -> f64 {
+    /// The largest reach shortfall (m) and wrist bend (degrees) over the operator's poses at
+    /// its keys, each key posed once ((0, 0) without an operator).
+    fn key_pose_maxima(&self) -> (f64, f64) {
         let Some(op) = &self.cfg.operator else {
-            return 0.0;
+            return (0.0, 0.0);
         };
         op.keys
             .iter()
-            .map(|k| f(&operator::pose(op, k.t, self.cam)))
-            .fold(0.0, f64::max)
+            .map(|k| operator::pose(op, k.t, self.cam))
+            .fold((0.0f64, 0.0f64), |(s, b), p| {
+                (s.max(p.reach_shortfall), b.max(p.wrist_bend_deg))
+            })
     }
 }

@@ -465,7 +465,7 @@ impl Teacher {
                     return Ok(());
                 }
                 let patch = self.o.grow.seed_patch as i64;
-                let trunk = self.trunk.clone();
+                let trunk = self.trunk;
                 let trunk = trunk.as_ref();
                 let nf = self.normal_frame()?;
                 let choice = super::seed::choose(nf, tip_px, tip_p, ray_from, trunk);
@@ -480,10 +480,7 @@ impl Teacher {
                 let (mut seed, mut from) = (snap(choice.px), choice.from);
                 let other = choice.other.map(|(px, f)| (snap(px), f));
                 let on_body = |s: (i64, i64)| {
-                    trunk.is_some_and(|b| {
-                        super::seed::vertex_at(nf, [s.0 as f64, s.1 as f64])
-                            .is_some_and(|p| b.contains(p))
-                    })
+                    trunk.is_some_and(|b| b.holds_pixel(nf, [s.0 as f64, s.1 as f64]))
                 };
                 // A seed snapped onto the body (the candidate was the hand itself, learned into
                 // the background while it held still, next to the chest) gives way to the

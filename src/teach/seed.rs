@@ -17,14 +17,17 @@ pub enum SeedFrom {
     PointingRay,
 }
 
-/// Surface depth of the normal frame at a pixel, metres (0 outside or invalid).
-fn surface_at(nf: &NormalFrame, u: f64, v: f64) -> f64 {
+/// The index of the pixel nearest `(u, v)`, inside the image.
+fn pixel_index(nf: &NormalFrame, u: f64, v: f64) -> Option<usize> {
     let k = &nf.k;
     let (x, y) = (u.round() as i64, v.round() as i64);
-    if x < 0 || y < 0 || x >= k.width as i64 || y >= k.height as i64 {
-        return 0.0;
-    }
-    nf.depth_mm[(y as u32 * k.width + x as u32) as usize] as f64 / 1000.0
+    (x >= 0 && y >= 0 && x < k.width as i64 && y < k.height as i64)
+        .then(|| (y as u32 * k.width + x as u32) as usize)
+}
+
+/// Surface depth of the normal frame at a pixel, metres (0 outside or invalid).
+fn surface_at(nf: &NormalFrame, u: f64, v: f64) -> f64 {
+    pixel_index(nf, u, v).map_or(0.0, |i| nf.depth_mm[i] as f64 / 1000.0)
 }
 
 /// Surface points nearer than this to the operator's spine (metres) are the operator's own
@@ -38,40 +41,64 @@ fn surface_at(nf: &NormalFrame, u: f64, v: f64) -> f64 {
 pub const BODY_RADIUS_M: f64 = 0.2;
 
 /// The operator's trunk: the polyline of a skeleton's spine joints (SpineBase, SpineMid,
-/// SpineShoulder, Neck, Head, those present and not `not_tracked`), camera frame.
-#[derive(Clone, Debug, PartialEq)]
-pub struct Trunk(Vec<[f64; 3]>);
+/// SpineShoulder, Neck, Head, those present and not `not_tracked`), camera frame. Fixed-size:
+/// it is read from every frame's skeleton.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Trunk {
+    joints: [[f64; 3]; 5],
+    n: usize,
+}
 
 impl Trunk {
+    /// The trunk through `joints`, in order (at most five are kept); `None` below two.
+    pub fn new(joints: &[[f64; 3]]) -> Option<Trunk> {
+        let mut t = Trunk {
+            joints: [[0.0; 3]; 5],
+            n: 0,
+        };
+        for p in joints
+            .iter()
+            .filter(|p| p.iter().all(|c| c.is_finite()))
+            .take(5)
+        {
+            t.joints[t.n] = *p;
+            t.n += 1;
+        }
+        (t.n >= 2).then_some(t)
+    }
+
     /// The trunk of `body`; `None` with fewer than two spine joints.
     pub fn of(body: &crate::frame::Body) -> Option<Trunk> {
-        let chain: Vec<[f64; 3]> = ["SpineBase", "SpineMid", "SpineShoulder", "Neck", "Head"]
-            .iter()
-            .filter_map(|n| body.tracked(n).map(|j| j.p))
-            .filter(|p| p.iter().all(|c| c.is_finite()))
-            .collect();
-        (chain.len() >= 2).then_some(Trunk(chain))
+        let mut joints = [[0.0; 3]; 5];
+        let mut n = 0;
+        for name in ["SpineBase", "SpineMid", "SpineShoulder", "Neck", "Head"] {
+            if let Some(j) = body.tracked(name) {
+                joints[n] = j.p;
+                n += 1;
+            }
+        }
+        Trunk::new(&joints[..n])
     }
 
     /// Whether `p` lies within [`BODY_RADIUS_M`] of the spine.
     pub fn contains(&self, p: [f64; 3]) -> bool {
         let v = |a: [f64; 3]| nalgebra::Vector3::from(a);
-        self.0.windows(2).any(|w| {
+        self.joints[..self.n].windows(2).any(|w| {
             let (a, ab) = (v(w[0]), v(w[1]) - v(w[0]));
             let t = ((v(p) - a).dot(&ab) / ab.norm_squared().max(1e-12)).clamp(0.0, 1.0);
             (a + ab * t - v(p)).norm() < BODY_RADIUS_M
         })
     }
+
+    /// Whether the surface of `nf` at pixel `px` lies on the trunk (false without depth there).
+    pub fn holds_pixel(&self, nf: &NormalFrame, px: [f64; 2]) -> bool {
+        vertex_at(nf, px).is_some_and(|p| self.contains(p))
+    }
 }
 
 /// The vertex of the pixel nearest `px`, when it has depth.
 pub fn vertex_at(nf: &NormalFrame, px: [f64; 2]) -> Option<[f64; 3]> {
-    let k = &nf.k;
-    let (x, y) = (px[0].round() as i64, px[1].round() as i64);
-    if x < 0 || y < 0 || x >= k.width as i64 || y >= k.height as i64 {
-        return None;
-    }
-    let q = nf.vertices[(y as u32 * k.width + x as u32) as usize];
+    let q = nf.vertices[pixel_index(nf, px[0], px[1])?];
     (q[3] > 0.0).then(|| [q[0] as f64, q[1] as f64, q[2] as f64])
 }
 
@@ -99,8 +126,7 @@ pub fn ray_to_surface(
         }
         let z = surface_at(nf, u, v);
         if z > 0.0 && q[2] >= z - 0.005 {
-            let on_body =
-                trunk.is_some_and(|b| vertex_at(nf, [u, v]).is_some_and(|p| b.contains(p)));
+            let on_body = trunk.is_some_and(|b| b.holds_pixel(nf, [u, v]));
             return (!on_body).then_some(([u, v], s));
         }
         s += 0.004;
@@ -340,7 +366,7 @@ mod tests {
             z_tip,
         ];
         let from = [tip[0], tip[1] - 0.05, tip[2]];
-        let trunk = Trunk(vec![[tip[0], -0.5, 1.75], [tip[0], 0.2, 1.75]]);
+        let trunk = Trunk::new(&[[tip[0], -0.5, 1.75], [tip[0], 0.2, 1.75]]).unwrap();
         let bare = choose(&nf, tip_px, tip, from, None);
         assert_eq!(bare.from, SeedFrom::Fingertip, "{bare:?}");
         assert!(
@@ -351,7 +377,7 @@ mod tests {
         assert_eq!(c.from, SeedFrom::PointingRay, "{c:?}");
         assert!(c.px[1].round() >= 30.0, "with the trunk, the bench: {c:?}");
         assert!((c.px[0] - tip_px[0]).abs() <= 1.0, "{c:?}");
-        let p = vertex_at(&nf, c.px).unwrap();
-        assert!(!trunk.contains(p) && trunk.contains(vertex_at(&nf, bare.px).unwrap()));
+        assert!(vertex_at(&nf, c.px).is_some() && !trunk.holds_pixel(&nf, c.px));
+        assert!(trunk.holds_pixel(&nf, bare.px));
     }
 }
