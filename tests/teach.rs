@@ -214,6 +214,63 @@ fn false_points_on_the_closing_hand_do_not_move_the_seed() {
     );
 }
 
+/// A left-handed operator (randomized tuning seed 80): the right hand idles in a fist, the left
+/// points. The hand selector hands the left hand over once its `point` has repeated for the
+/// debounce's frames; then a finger a few pixels wide flickers between `point` and `fist`
+/// (never the debounce's frames of either in a row) until the hand closes. The state machine
+/// must go on from the left hand's history: where it restarted at the hand-over frame, `point`
+/// was never published and the confirming fist saved nothing.
+#[test]
+fn the_hand_taken_over_brings_its_pointing_with_it() {
+    use pointpath::teach::hands::{HandChoice, HandSelector};
+    let debounce = TeachParams::default().debounce;
+    let mut sm = StateMachine::new(TeachParams::default());
+    let mut sel = HandSelector::new(HandChoice::Auto, debounce);
+    let mut i = 0u32;
+    let mut step = |sm: &mut StateMachine, sel: &mut HandSelector, g: Gesture| {
+        let dets = [
+            HandDetection::synthetic(HandSource::Right, Some(Gesture::Fist), 100.0),
+            HandDetection::synthetic(HandSource::Left, Some(g), 300.0),
+        ];
+        let primary = sel.choose(&dets);
+        if let Some(d) = sel.handed_over() {
+            sm.hand_over(d.clone());
+        }
+        let a = sm.step(&frame(i, true), primary, 512);
+        i += 1;
+        (a, sel.active())
+    };
+    use Gesture::{Fist, Point};
+    let mut actions = Vec::new();
+    for _ in 0..10 {
+        actions.extend(step(&mut sm, &mut sel, Fist).0);
+    }
+    for n in 0..debounce {
+        let (a, active) = step(&mut sm, &mut sel, Point);
+        actions.extend(a);
+        assert_eq!(active == HandSource::Left, n + 1 == debounce, "frame {n}");
+    }
+    assert_eq!(
+        sm.gesture(),
+        Some(Point),
+        "the left hand's pointing is published"
+    );
+    let flicker = [
+        Point, Point, Fist, Point, Fist, Fist, Point, Fist, Point, Point, Fist, Point,
+    ];
+    for g in flicker {
+        actions.extend(step(&mut sm, &mut sel, g).0);
+    }
+    assert!(actions.is_empty(), "{actions:?}");
+    for _ in 0..debounce {
+        actions.extend(step(&mut sm, &mut sel, Fist).0);
+    }
+    assert!(
+        matches!(actions.as_slice(), [Action::SavePlane { .. }]),
+        "the left hand's confirmation saves one plane: {actions:?}"
+    );
+}
+
 #[test]
 fn menu_selects_a_tile_by_hand_position_and_fist_confirms() {
     let mut sm = StateMachine::new(TeachParams::default());

@@ -2,7 +2,7 @@
 //! intent (points, opens the menu, jogs, undoes), so that left-handed operators and mirrored
 //! set-ups teach without a setting while the idle hand, held in a fist, never takes over.
 
-use crate::hand::gesture::{Debouncer, Gesture, DEBOUNCE_FRAMES};
+use crate::hand::gesture::{Debouncer, Gesture};
 use crate::hand::{HandDetection, HandSource};
 use serde::Serialize;
 
@@ -33,6 +33,9 @@ pub struct HandSelector {
     deb: [(HandSource, Debouncer); 2],
     /// Consecutive frames the followed hand has shown no intent (saturating).
     idle: usize,
+    /// Set on the frame the followed hand changed: the new hand's debouncer as it stands
+    /// after that frame (see [`HandSelector::handed_over`]).
+    handed: Option<Debouncer>,
 }
 
 fn intent(g: Option<Gesture>) -> bool {
@@ -43,8 +46,10 @@ fn intent(g: Option<Gesture>) -> bool {
 }
 
 impl HandSelector {
-    pub fn new(choice: HandChoice) -> Self {
-        let d = || Debouncer::new(DEBOUNCE_FRAMES);
+    /// `debounce`: frames a gesture must repeat (the state machine's, so that a hand handed over
+    /// brings a history the state machine reads the same way).
+    pub fn new(choice: HandChoice, debounce: usize) -> Self {
+        let d = || Debouncer::new(debounce);
         HandSelector {
             choice,
             active: match choice {
@@ -53,7 +58,18 @@ impl HandSelector {
             },
             deb: [(HandSource::Right, d()), (HandSource::Left, d())],
             idle: SWITCH_IDLE_FRAMES,
+            handed: None,
         }
+    }
+
+    /// The debouncer of the hand taken over in the last [`HandSelector::choose`] (this frame
+    /// included), `None` where the followed hand stayed. The new hand has already shown its
+    /// intent for the debounce's frames: the state machine takes this history over instead of
+    /// restarting it from the hand-over frame, where the first pointing of a left-handed
+    /// operator, read `point` for 5 frames and then flickering with `fist` on a finger a few
+    /// pixels wide, never repeated 5 frames more (randomized seed 80).
+    pub fn handed_over(&self) -> Option<&Debouncer> {
+        self.handed.as_ref()
     }
 
     /// The hand followed now.
@@ -87,6 +103,7 @@ impl HandSelector {
         let (right, left) = (slot(HandSource::Right), slot(HandSource::Left));
         let now_r = self.deb[0].1.push(right.and_then(|d| d.raw));
         let now_l = self.deb[1].1.push(left.and_then(|d| d.raw));
+        self.handed = None;
         if self.choice == HandChoice::Auto {
             let (cur, other) = match self.active {
                 HandSource::Left => (now_l, now_r),
@@ -104,6 +121,8 @@ impl HandSelector {
                     HandSource::Left
                 };
                 self.idle = 0;
+                let i = usize::from(self.active == HandSource::Left);
+                self.handed = Some(self.deb[i].1.clone());
             }
         }
         match self.active {
@@ -116,6 +135,7 @@ impl HandSelector {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::hand::gesture::DEBOUNCE_FRAMES;
 
     fn det(source: HandSource, g: Option<Gesture>) -> HandDetection {
         HandDetection::synthetic(source, g, 100.0)
@@ -134,10 +154,10 @@ mod tests {
     #[test]
     fn a_confirming_fist_keeps_the_hand_and_an_idle_one_hands_over() {
         use Gesture::{Fist, Open, Point};
-        let mut s = HandSelector::new(HandChoice::Auto);
+        let mut s = HandSelector::new(HandChoice::Auto, DEBOUNCE_FRAMES);
         // A left-handed operator: the right hand idle from the start, the left points.
         assert_eq!(feed(&mut s, 10, Some(Fist), Some(Point)), HandSource::Left);
-        let mut s = HandSelector::new(HandChoice::Auto);
+        let mut s = HandSelector::new(HandChoice::Auto, DEBOUNCE_FRAMES);
         assert_eq!(feed(&mut s, 20, Some(Point), Some(Fist)), HandSource::Right);
         // The right confirms with a fist while the left, rising, shows open: kept for
         // SWITCH_IDLE_FRAMES (the fist's own debounce included), then handed over.
@@ -148,7 +168,7 @@ mod tests {
         );
         assert_eq!(feed(&mut s, 3, Some(Fist), Some(Open)), HandSource::Left);
         // The fixed choices never move.
-        let mut s = HandSelector::new(HandChoice::Right);
+        let mut s = HandSelector::new(HandChoice::Right, DEBOUNCE_FRAMES);
         assert_eq!(feed(&mut s, 40, None, Some(Point)), HandSource::Right);
     }
 }

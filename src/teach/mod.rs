@@ -279,6 +279,9 @@ pub struct StateMachine {
     menu_open: bool,
     menu_tile: usize,
     deb: Debouncer,
+    /// The debouncer of a hand just taken over ([`StateMachine::hand_over`]), read in place of
+    /// this frame's push.
+    handed: Option<Debouncer>,
     last: Option<Gesture>,
     /// The pointing tips (see [`PointingTips`]) of the frames that read `point` while `point`
     /// was published, newest last, at most [`TIP_HISTORY`].
@@ -306,6 +309,7 @@ impl StateMachine {
             menu_open: false,
             menu_tile: 0,
             deb: Debouncer::new(p.debounce),
+            handed: None,
             last: None,
             tips: std::collections::VecDeque::new(),
             jogging: false,
@@ -326,6 +330,13 @@ impl StateMachine {
             Some((Gesture::Fist, p)) if self.menu_open => Some(p),
             _ => None,
         }
+    }
+
+    /// The followed hand changed before this frame's [`StateMachine::step`]: `deb` is the new
+    /// hand's debouncer with this frame already pushed, and the gesture history goes on from
+    /// it (a pause still restarts it).
+    pub fn hand_over(&mut self, deb: Debouncer) {
+        self.handed = Some(deb);
     }
 
     /// The published (debounced) gesture.
@@ -357,6 +368,8 @@ impl StateMachine {
     pub fn step(&mut self, frame: &Frame, hand: Option<&HandDetection>, width: u32) -> Vec<Action> {
         let t = frame.t_ms;
         let mut actions = Vec::new();
+        // A hand taken over in a frame that does not count (paused) brings nothing.
+        let handed = self.handed.take();
         // Input counts while both hands are above the navel; the gate fails closed: a skeleton
         // it cannot read pauses exactly like a dropped hand.
         // Whether the pause (if any) is the tracker's: a joint lost or long inferred, no body.
@@ -434,7 +447,13 @@ impl StateMachine {
                 _ => self.event(t, "resumed", serde_json::json!({"mode": self.mode})),
             }
         }
-        let g = self.deb.push(hand.and_then(|h| h.raw));
+        let g = match handed {
+            Some(d) => {
+                self.deb = d;
+                self.deb.current()
+            }
+            None => self.deb.push(hand.and_then(|h| h.raw)),
+        };
         if g != self.last && g == Some(Gesture::Point) {
             // A new pointing: its tips alone pick the seed, from the frame that publishes it on.
             self.tips.clear();

@@ -223,7 +223,7 @@ impl Teacher {
             k,
             sm: StateMachine::new(o.teach),
             bg: Background::new(k, o.background),
-            hands: HandSelector::new(o.hand_choice),
+            hands: HandSelector::new(o.hand_choice, o.teach.debounce),
             o,
             builder,
             grower,
@@ -366,6 +366,9 @@ impl Teacher {
         let bg = (self.bg.frames() > 0).then_some(&self.bg);
         let dets = detect_bg(f, &self.k, &self.o.hand, bg);
         let primary = self.hands.choose(&dets);
+        if let Some(d) = self.hands.handed_over() {
+            self.sm.hand_over(d.clone());
+        }
         if let Some(t) = f.bodies.first().and_then(super::seed::Trunk::of) {
             self.trunk = Some(t);
         }
