@@ -175,9 +175,6 @@ impl ArmBones {
 struct OtherHand {
     own: ArmBones,
     other: ArmBones,
-    /// A sphere holding every point within [`OTHER_HAND_M`] of the other hand's bones (centre,
-    /// squared radius): pixels outside it are not the other hand's, without the distances.
-    near: ([f64; 3], f64),
 }
 
 impl OtherHand {
@@ -187,26 +184,11 @@ impl OtherHand {
             HandSource::Left => ("Left", "Right"),
             _ => ("Right", "Left"),
         };
-        let (own, other) = (
-            ArmBones::of(b, own, &OWN_JOINTS, false),
-            ArmBones::of(b, other, &OTHER_JOINTS, true),
-        );
-        if other.n == 0 || own.n == 0 {
-            return None;
-        }
-        let ends = || other.segs[..other.n].iter().flat_map(|&(a, b)| [a, b]);
-        let m = ends().count() as f64;
-        let c = ends().fold([0.0; 3], |s, p| [s[0] + p[0], s[1] + p[1], s[2] + p[2]]);
-        let c = [c[0] / m, c[1] / m, c[2] / m];
-        let r = ends()
-            .map(|p| crate::frame::segment_distance(p, c, c))
-            .fold(0.0, f64::max)
-            + OTHER_HAND_M;
-        Some(OtherHand {
-            own,
-            other,
-            near: (c, r * r),
-        })
+        let o = OtherHand {
+            own: ArmBones::of(b, own, &OWN_JOINTS, false),
+            other: ArmBones::of(b, other, &OTHER_JOINTS, true),
+        };
+        (o.other.n > 0 && o.own.n > 0).then_some(o)
     }
 
     /// Whether pixel (x, y) at depth `d` mm lies on the other hand.
@@ -215,10 +197,6 @@ impl OtherHand {
             return false;
         }
         let q = k.deproject(x as f64, y as f64, d as f64 / 1000.0);
-        let (c, r2) = self.near;
-        if (q[0] - c[0]).powi(2) + (q[1] - c[1]).powi(2) + (q[2] - c[2]).powi(2) > r2 {
-            return false;
-        }
         let o = self.other.distance(q);
         o < OTHER_HAND_M && o + OTHER_HAND_MARGIN_M < self.own.distance(q)
     }
