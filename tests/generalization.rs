@@ -225,27 +225,6 @@ fn gesture_reads(seed: u64) -> (usize, usize, usize, usize) {
     n
 }
 
-/// Asserts that `seed`'s pointing hand reads `point` in at least `point_pct` % of its raised,
-/// visible pointing frames (more than 50 of them) and, where `fist_pct` is given, `fist` in at
-/// least that share of its fist frames (more than 80).
-fn reads_at_least(seed: u64, point_pct: usize, fist_pct: Option<usize>) {
-    let (p_ok, p_n, f_ok, f_n) = gesture_reads(seed);
-    assert!(
-        p_n > 50 && (fist_pct.is_none() || f_n > 80),
-        "seed {seed}: {p_n} point, {f_n} fist frames"
-    );
-    assert!(
-        p_ok * 100 >= point_pct * p_n,
-        "seed {seed}: point read in {p_ok} of {p_n} frames"
-    );
-    if let Some(pct) = fist_pct {
-        assert!(
-            f_ok * 100 >= pct * f_n,
-            "seed {seed}: fist read in {f_ok} of {f_n} frames"
-        );
-    }
-}
-
 /// A finger pointing away from the camera, onto the face it touches or toward a farther one,
 /// lies behind the hand's depth band (up to 13 cm behind the palm), where k-curvature cannot
 /// see it: tuning seed 20 (left hand, hovering, random flying pixels: the finger's pixels are
@@ -257,7 +236,19 @@ fn reads_at_least(seed: u64, point_pct: usize, fist_pct: Option<usize>) {
 #[test]
 fn fingers_pointing_away_from_the_camera_read_as_point() {
     for seed in [20u64, 9] {
-        reads_at_least(seed, 85, Some(90));
+        let (p_ok, p_n, f_ok, f_n) = gesture_reads(seed);
+        assert!(
+            p_n > 50 && f_n > 80,
+            "seed {seed}: {p_n} point, {f_n} fist frames"
+        );
+        assert!(
+            p_ok * 100 >= 85 * p_n,
+            "seed {seed}: point read in {p_ok} of {p_n} frames"
+        );
+        assert!(
+            f_ok * 100 >= 90 * f_n,
+            "seed {seed}: fist read in {f_ok} of {f_n} frames"
+        );
     }
 }
 
@@ -270,8 +261,13 @@ fn fingers_pointing_away_from_the_camera_read_as_point() {
 // palm is now also at the far end from the elbow in a straight line.
 #[test]
 fn a_smoothed_wrist_as_wide_as_the_palm_does_not_take_its_place() {
+    let (p_ok, p_n, _, _) = gesture_reads(50);
+    assert!(p_n > 50, "seed 50: {p_n} point frames");
     // 50 of 71 frames (70 %) read `point` before, 60 of 71 (85 %) now.
-    reads_at_least(50, 80, None);
+    assert!(
+        p_ok * 100 >= 80 * p_n,
+        "seed 50: point read in {p_ok} of {p_n} frames"
+    );
     teaches(50, "structured_light", "hover");
 }
 
@@ -284,20 +280,18 @@ fn a_smoothed_wrist_as_wide_as_the_palm_does_not_take_its_place() {
 // (`hand::roi::MAX_GAP_M`): 66 of 73.
 #[test]
 fn a_finger_cut_off_by_a_hole_at_its_knuckles_still_points() {
-    reads_at_least(55, 80, Some(90));
+    let (p_ok, p_n, f_ok, f_n) = gesture_reads(55);
+    assert!(
+        p_n > 50 && f_n > 80,
+        "seed 55: {p_n} point, {f_n} fist frames"
+    );
+    assert!(
+        p_ok * 100 >= 80 * p_n,
+        "seed 55: point read in {p_ok} of {p_n} frames"
+    );
+    assert!(
+        f_ok * 100 >= 90 * f_n,
+        "seed 55: fist read in {f_ok} of {f_n} frames"
+    );
     teaches(55, "structured_light", "hover");
-}
-
-// The idle hand held beside the pointing one, 11 cm nearer the camera (tuning seed 139, the
-// operator beside the bench): the pointing hand's depth band reaches the idle fist, whose
-// knuckles were read as the pointing hand's fingers (`pistol`, `rock`), and the idle hand's
-// own ROI found the pointing hand's finger. Pixels nearer the other arm's bones are the other
-// hand's (`hand::roi::OTHER_HAND_M`), and a palm nearer the other hand is the other hand.
-// Before: `point` read in 37 of 67 raised, visible frames and `fist` in 60 of 118; now 60 of
-// 67 and 75 of 118 (the 23 first frames, before the background settles, find no hand at all),
-// and the teach-in, which read no gesture, teaches.
-#[test]
-fn the_idle_hand_beside_the_pointing_one_lends_it_no_fingers() {
-    reads_at_least(139, 80, Some(60));
-    teaches(139, "contact_holes", "hover");
 }

@@ -37,13 +37,6 @@ pub(super) fn detect_at_joint(
         let (px, _) = joint_px(b, j, k)?;
         Some(WristHint::Point(px, b.tracked(j)?.p))
     });
-    // The other hand's pixels, where it is tracked beside this one (see `OtherHand`).
-    let other = OtherHand::new(b, side);
-    let others = |i: usize, d: u16| {
-        other
-            .as_ref()
-            .is_some_and(|o| o.holds(k, i % w as usize, i / w as usize, d))
-    };
     // The hand's depth: the nearest surface around the joint (the joint jitters by centimetres,
     // and the hand is in front of what it points at).
     let r = (0.05 * k.fx / hz).ceil() as i64;
@@ -51,7 +44,7 @@ pub(super) fn detect_at_joint(
     for y in (hv - r).max(0)..=(hv + r).min(h - 1) {
         for x in (hu - r).max(0)..=(hu + r).min(w - 1) {
             let d = frame.depth[(y * w + x) as usize];
-            if d > 0 && (d as f64 / 1000.0 - hz).abs() < 0.20 && !others((y * w + x) as usize, d) {
+            if d > 0 && (d as f64 / 1000.0 - hz).abs() < 0.20 {
                 ds.push(d);
             }
         }
@@ -71,12 +64,10 @@ pub(super) fn detect_at_joint(
     let back = p.band_back(bg.is_some());
     let fg = |i: usize, d: u16| in_front(d, bg, i);
     let band = |i: usize, d: u16| {
-        fg(i, d)
-            && {
-                let z = d as f64 / 1000.0;
-                z >= zh - p.band_front_m && z <= zh + back
-            }
-            && !others(i, d)
+        fg(i, d) && {
+            let z = d as f64 / 1000.0;
+            z >= zh - p.band_front_m && z <= zh + back
+        }
     };
     let mask = band_component(frame, k, &roi, band, (hu as usize, hv as usize), r as usize)?;
     // What only the band's back limit leaves out: a surface behind the hand that the band cuts.
@@ -87,7 +78,7 @@ pub(super) fn detect_at_joint(
             fg(i, d) && d as f64 / 1000.0 > zh + back
         })
         .collect();
-    let d = analyse(
+    analyse(
         frame,
         k,
         p,
@@ -96,110 +87,7 @@ pub(super) fn detect_at_joint(
         (mask, Some(&cut)),
         wrist,
         Some((hp, PALM_NEAR_JOINT_M * k.fx / zh)),
-    )?;
-    // A palm nearer the other hand's bones than this arm's is the other hand, seen from this
-    // hand's ROI (randomized seed 139: the idle fist, held in front of the chest, found the
-    // pointing hand beside it and read `point` and `pistol` there; the hand selector followed
-    // it and the pointing hand's first hold was lost).
-    match &other {
-        Some(o) if o.other.distance(d.palm_p) < o.own.distance(d.palm_p) => None,
-        _ => Some(d),
-    }
-}
-
-/// A pixel belongs to the other hand when its point lies within this distance of the other
-/// hand's bones (wrist–hand and hand–hand tip, both joints tracked), metres: a fist's surface
-/// lies within about 5 cm of its hand joint, and the joints jitter by 1–4 cm.
-pub const OTHER_HAND_M: f64 = 0.08;
-
-/// ... and at least this much nearer them than this arm's bones (elbow to hand tip and thumb,
-/// inferred joints included), metres: this hand's surface lies 2–4 cm from its own bones.
-pub const OTHER_HAND_MARGIN_M: f64 = 0.03;
-
-/// The joints whose bones (pairs of [`crate::frame::BONES`]) stand for this hand: the forearm,
-/// the hand and the thumb.
-const OWN_JOINTS: [&str; 5] = ["Elbow", "Wrist", "Hand", "HandTip", "Thumb"];
-
-/// ... and for the other hand: the hand alone. With the other forearm and thumb, this hand's
-/// wrist, under the other thumb's joint where the hands are 15 cm apart, was cut from its
-/// palm, its pointing ray turned by 20° and the second face was seeded on the first
-/// (randomized seed 41).
-const OTHER_JOINTS: [&str; 3] = ["Wrist", "Hand", "HandTip"];
-
-/// The bones of one arm among `joints` (by joint name without its side), those with both joints
-/// present.
-struct ArmBones {
-    segs: [([f64; 3], [f64; 3]); 4],
-    n: usize,
-}
-
-impl ArmBones {
-    /// `tracked_only`: leave out bones with an inferred joint.
-    fn of(b: &Body, side: &str, joints: &[&str], tracked_only: bool) -> ArmBones {
-        let mut a = ArmBones {
-            segs: [([0.0; 3], [0.0; 3]); 4],
-            n: 0,
-        };
-        let joint = |n: &str| {
-            b.tracked(n)
-                .filter(|j| !tracked_only || j.state == TrackingState::Tracked)
-                .map(|j| j.p)
-        };
-        for (j0, j1) in crate::frame::BONES {
-            let wanted = [j0, j1]
-                .iter()
-                .all(|n| n.strip_suffix(side).is_some_and(|j| joints.contains(&j)));
-            if let (true, Some(p0), Some(p1)) = (wanted, joint(j0), joint(j1)) {
-                if a.n < a.segs.len() {
-                    a.segs[a.n] = (p0, p1);
-                    a.n += 1;
-                }
-            }
-        }
-        a
-    }
-
-    fn distance(&self, p: [f64; 3]) -> f64 {
-        self.segs[..self.n]
-            .iter()
-            .map(|&(a, b)| crate::frame::segment_distance(p, a, b))
-            .fold(f64::INFINITY, f64::min)
-    }
-}
-
-/// The other hand held beside or in front of this one (an idle fist next to a pointing hand):
-/// the depth band about this hand reaches it, and its knuckles were read as fingers (randomized
-/// seed 139: the idle fist 11 cm nearer, tips 22 cm from the finger, `pistol` and `rock`).
-/// Its pixels are those within [`OTHER_HAND_M`] of the other hand's bones and
-/// [`OTHER_HAND_MARGIN_M`] nearer them than this arm's; they leave this hand's depth band.
-struct OtherHand {
-    own: ArmBones,
-    other: ArmBones,
-}
-
-impl OtherHand {
-    /// `None` unless both hands have a bone (the other's tracked).
-    fn new(b: &Body, side: HandSource) -> Option<OtherHand> {
-        let (own, other) = match side {
-            HandSource::Left => ("Left", "Right"),
-            _ => ("Right", "Left"),
-        };
-        let o = OtherHand {
-            own: ArmBones::of(b, own, &OWN_JOINTS, false),
-            other: ArmBones::of(b, other, &OTHER_JOINTS, true),
-        };
-        (o.other.n > 0 && o.own.n > 0).then_some(o)
-    }
-
-    /// Whether pixel (x, y) at depth `d` mm lies on the other hand.
-    fn holds(&self, k: &Intrinsics, x: usize, y: usize, d: u16) -> bool {
-        if d == 0 {
-            return false;
-        }
-        let q = k.deproject(x as f64, y as f64, d as f64 / 1000.0);
-        let o = self.other.distance(q);
-        o < OTHER_HAND_M && o + OTHER_HAND_MARGIN_M < self.own.distance(q)
-    }
+    )
 }
 
 /// The palm's centre lies within this distance of the skeleton's hand joint, metres (the
