@@ -168,6 +168,16 @@ pub const BONES: [(&str, &str); 24] = [
     ("AnkleRight", "FootRight"),
 ];
 
+/// Distance of `p` from the segment `a`–`b` (any unit; a point where `a` = `b`).
+pub fn segment_distance(p: [f64; 3], a: [f64; 3], b: [f64; 3]) -> f64 {
+    let ab = [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
+    let ap = [p[0] - a[0], p[1] - a[1], p[2] - a[2]];
+    let l2 = ab[0] * ab[0] + ab[1] * ab[1] + ab[2] * ab[2];
+    let t = ((ap[0] * ab[0] + ap[1] * ab[1] + ap[2] * ab[2]) / l2.max(1e-18)).clamp(0.0, 1.0);
+    let d = [ap[0] - ab[0] * t, ap[1] - ab[1] * t, ap[2] - ab[2] * t];
+    (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt()
+}
+
 /// True when `name` is one of the 25 Kinect v2 joint names.
 pub fn is_joint_name(name: &str) -> bool {
     JOINT_NAMES.contains(&name)

@@ -233,8 +233,8 @@ fn the_hand_taken_over_brings_its_pointing_with_it() {
             HandDetection::synthetic(HandSource::Left, Some(g), 300.0),
         ];
         let primary = sel.choose(&dets);
-        if let Some(d) = sel.handed_over() {
-            sm.hand_over(d.clone());
+        if let Some(d) = sel.take_handed_over() {
+            sm.hand_over(d);
         }
         let a = sm.step(&frame(i, true), primary, 512);
         i += 1;

@@ -380,12 +380,6 @@ impl Scene {
         })
     }
 
-    /// How far the operator's key poses fall short of their hand targets at most, metres (0
-    /// without an operator).
-    pub fn max_reach_shortfall(&self) -> f64 {
-        self.key_pose_maxima().0
-    }
-
     /// The largest wrist bend of the operator's key poses, degrees (0 without an operator).
     pub fn max_wrist_bend_deg(&self) -> f64 {
         self.key_pose_maxima().1

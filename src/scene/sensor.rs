@@ -133,9 +133,7 @@ pub fn projector_shadows(depth: &mut [f64], clean: &[f32], k: &Intrinsics) {
 
 /// Distance of `p` from the segment `a`–`b`.
 pub fn seg_dist(p: DVec3, a: DVec3, b: DVec3) -> f64 {
-    let ab = b - a;
-    let t = ((p - a).dot(ab) / ab.length_squared().max(1e-18)).clamp(0.0, 1.0);
-    (p - (a + ab * t)).length()
+    crate::frame::segment_distance(p.into(), a.into(), b.into())
 }
 
 /// True for the time-of-flight models (mixed pixels and multipath apply).

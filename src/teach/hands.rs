@@ -34,7 +34,7 @@ pub struct HandSelector {
     /// Consecutive frames the followed hand has shown no intent (saturating).
     idle: usize,
     /// Set on the frame the followed hand changed: the new hand's debouncer as it stands
-    /// after that frame (see [`HandSelector::handed_over`]).
+    /// after that frame (see [`HandSelector::take_handed_over`]).
     handed: Option<Debouncer>,
 }
 
@@ -62,14 +62,14 @@ impl HandSelector {
         }
     }
 
-    /// The debouncer of the hand taken over in the last [`HandSelector::choose`] (this frame
-    /// included), `None` where the followed hand stayed. The new hand has already shown its
+    /// Takes the debouncer of the hand taken over in the last [`HandSelector::choose`] (this
+    /// frame included), `None` where the followed hand stayed. The new hand has already shown its
     /// intent for the debounce's frames: the state machine takes this history over instead of
     /// restarting it from the hand-over frame, where the first pointing of a left-handed
     /// operator, read `point` for 5 frames and then flickering with `fist` on a finger a few
     /// pixels wide, never repeated 5 frames more (randomized seed 80).
-    pub fn handed_over(&self) -> Option<&Debouncer> {
-        self.handed.as_ref()
+    pub fn take_handed_over(&mut self) -> Option<Debouncer> {
+        self.handed.take()
     }
 
     /// The hand followed now.

@@ -366,8 +366,8 @@ impl Teacher {
         let bg = (self.bg.frames() > 0).then_some(&self.bg);
         let dets = detect_bg(f, &self.k, &self.o.hand, bg);
         let primary = self.hands.choose(&dets);
-        if let Some(d) = self.hands.handed_over() {
-            self.sm.hand_over(d.clone());
+        if let Some(d) = self.hands.take_handed_over() {
+            self.sm.hand_over(d);
         }
         if let Some(t) = f.bodies.first().and_then(super::seed::Trunk::of) {
             self.trunk = Some(t);

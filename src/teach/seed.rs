@@ -82,12 +82,9 @@ impl Trunk {
 
     /// Whether `p` lies within [`BODY_RADIUS_M`] of the spine.
     pub fn contains(&self, p: [f64; 3]) -> bool {
-        let v = |a: [f64; 3]| nalgebra::Vector3::from(a);
-        self.joints[..self.n].windows(2).any(|w| {
-            let (a, ab) = (v(w[0]), v(w[1]) - v(w[0]));
-            let t = ((v(p) - a).dot(&ab) / ab.norm_squared().max(1e-12)).clamp(0.0, 1.0);
-            (a + ab * t - v(p)).norm() < BODY_RADIUS_M
-        })
+        self.joints[..self.n]
+            .windows(2)
+            .any(|w| crate::frame::segment_distance(p, w[0], w[1]) < BODY_RADIUS_M)
     }
 
     /// Whether the surface of `nf` at pixel `px` lies on the trunk (false without depth there).
