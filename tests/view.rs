@@ -51,6 +51,12 @@ fn start_xvfb() -> Xvfb {
                 "800x600x24",
                 "-nolisten",
                 "tcp",
+                // Without it the server resets whenever its last client leaves (each
+                // `xwininfo` poll before the window connects), and a connection that comes
+                // during a reset is refused: 11 of 300 `xwininfo -root` calls failed that way
+                // beside a polling loop, none with -noreset. That was the window's
+                // "Failed to open connection to X server".
+                "-noreset",
             ])
             .stdout(Stdio::null())
             .stderr(Stdio::null())
@@ -142,9 +148,9 @@ fn to_window(shot: &Rgb, twin: &Rgb, x: u32, y: u32) -> [u8; 3] {
 #[test]
 fn the_window_shows_the_menu_and_the_pause_where_the_png_twin_has_them() {
     use pointpath::viz::display::{PAUSED_RGB, TILE_LIT_RGB, TILE_RGB};
-    // One retry with a fresh server when the window could not reach it at all (seen twice in
-    // about fifteen runs on this 2-core machine, cause not found); any other failure is the
-    // test's.
+    // One retry with a fresh server when the window could not reach it at all (the server
+    // resets were the cause, and `-noreset` stops them; the retry stays for what else may
+    // refuse a connection); any other failure is the test's.
     let mut attempt = 0;
     let (out, shots, twin_dir, _tmp) = loop {
         attempt += 1;
