@@ -786,15 +786,9 @@ pub const MIN_TIP_REACH_M: f64 = 0.08;
 
 /// The 8 neighbours of ROI pixel `j` that lie in the ROI (ROI indices).
 fn neighbours8(roi: &Roi, j: usize) -> impl Iterator<Item = usize> + '_ {
-    neighbours_within(roi, j, 1)
-}
-
-/// The pixels within `r` (Chebyshev) of ROI pixel `j`, itself excepted, that lie in the ROI
-/// (ROI indices).
-fn neighbours_within(roi: &Roi, j: usize, r: i64) -> impl Iterator<Item = usize> + '_ {
     let (x, y) = ((j % roi.w) as i64, (j / roi.w) as i64);
-    (-r..=r)
-        .flat_map(move |dy| (-r..=r).map(move |dx| (x + dx, y + dy)))
+    (-1..=1i64)
+        .flat_map(move |dy| (-1..=1i64).map(move |dx| (x + dx, y + dy)))
         .filter(move |&(xx, yy)| {
             (xx, yy) != (x, y)
                 && xx >= 0
@@ -913,19 +907,8 @@ fn reaching_tips(
 
 /// A finger pointing away from the camera lies behind the hand's depth band: its pixels are at
 /// most this much deeper than the palm's surface, metres (the longest hands reach about 13 cm
-/// from the palm centre to the fingertip) plus [`AWAY_PALM_ERROR_M`].
-pub const AWAY_DEEPER_MAX_M: f64 = 0.14 + AWAY_PALM_ERROR_M;
-
-/// ... and at most this far from the palm's point, metres: [`crate::hand::HAND_EXTENT_M`] plus
-/// [`AWAY_PALM_ERROR_M`].
-pub const AWAY_EXTENT_M: f64 = crate::hand::HAND_EXTENT_M + AWAY_PALM_ERROR_M;
-
-/// The error of the palm's point that the away limits allow for, metres: the point is the
-/// palm circle's centre at the depth of the surface the camera sees there, and with the
-/// fingers pointing away that surface is the back of the hand or the wrist, 2–4 cm before and
-/// beside the palm's centre (`handdbg` on tuning seeds 54, 90, 92 and 96: the true tip lay
-/// 14–21 cm from the palm's point and up to 17 cm behind it).
-pub const AWAY_PALM_ERROR_M: f64 = 0.03;
+/// from the palm centre to the fingertip).
+pub const AWAY_DEEPER_MAX_M: f64 = 0.14;
 
 /// ... and its far end at least this much deeper than the palm's surface, metres: a finger
 /// pointing away from the camera by 30° or more from the image plane, 8 cm long or more.
@@ -942,17 +925,11 @@ pub const AWAY_MAX_AREA_M2: f64 = 0.0025;
 
 /// A group of pixels is a surface that runs on past a finger's limits (a torso, an arm) when
 /// the pixels that continue it beyond them (neighbours within [`AWAY_STEP_M`] in depth that
-/// lie beyond [`AWAY_DEEPER_MAX_M`] or [`AWAY_EXTENT_M`]) number more than its
+/// lie beyond [`AWAY_DEEPER_MAX_M`] or [`crate::hand::HAND_EXTENT_M`]) number more than its
 /// own pixels divided by this: randomized fingers pointing away border on it with 0–2 of
 /// 20–30 pixels (the reach cutting a fingertip of a palm found 2–4 cm off), a torso behind a
 /// fist with about 30 of 100.
 pub const AWAY_SPILL_SHARE: usize = 4;
-
-/// A finger's pixels join across gaps of one pixel: neighbours within this many pixels
-/// (Chebyshev) are one group. A finger pointing away at 2 m is 2–3 px wide, and the flying
-/// pixels that a time-of-flight camera mixes into its silhouette (or removes) cut it into
-/// groups of one or two pixels, fewer than a finger's group needs.
-pub const AWAY_JOIN_PX: i64 = 2;
 
 /// A finger's pixels lie within this many pixels of the hand's mask (the flying pixels along
 /// the finger's silhouette, which a time-of-flight camera's edge filter removes, may part them).
@@ -962,15 +939,14 @@ pub const AWAY_GAP_PX: i64 = 3;
 /// where the hand's depth band stops before them and k-curvature cannot see them: groups of
 /// the pixels the band's back limit cut (`cut`: valid, in front of any background, behind the
 /// band) that lie within [`AWAY_DEEPER_MAX_M`] behind the palm's surface and
-/// [`AWAY_EXTENT_M`] of its point, joined where pixels within [`AWAY_JOIN_PX`] of each other
-/// differ in depth by at most [`AWAY_STEP_M`], within [`AWAY_GAP_PX`] of the mask and inside
-/// the ROI, no larger than a finger ([`AWAY_MAX_AREA_M2`]) and ending where a finger does (not
-/// a surface that runs on past those limits: [`AWAY_SPILL_SHARE`]), whose far end is at least
-/// [`AWAY_DEEPER_MIN_M`] deeper than the palm, reaches as far from the palm centre as a 2D
-/// fingertip must, lies inside the cone about the forearm and [`BEYOND_PALM_M`] beyond the
-/// palm as seen from the arm's joint.
-/// The far end of the farthest such group is the tip (one finger points away); the groups'
-/// pixels are returned with it (image indices), for the background model to leave alone.
+/// [`crate::hand::HAND_EXTENT_M`] of its centre, joined where neighbours differ in depth by at
+/// most [`AWAY_STEP_M`], within [`AWAY_GAP_PX`] of the mask and inside the ROI, no larger than
+/// a finger ([`AWAY_MAX_AREA_M2`]) and ending where a finger does (not a surface that runs on
+/// past those limits: [`AWAY_SPILL_SHARE`]), whose far end is at least [`AWAY_DEEPER_MIN_M`] deeper
+/// than the palm, reaches as far from the palm centre as a 2D fingertip must, lies inside the
+/// cone about the forearm and [`BEYOND_PALM_M`] beyond the palm as seen from the arm's joint.
+/// Each such group's far end is a tip; its pixels are returned with them (image indices), for
+/// the background model to leave alone.
 #[allow(clippy::too_many_arguments)]
 fn away_tips(
     frame: &Frame,
@@ -1003,7 +979,9 @@ fn away_tips(
         .map(|j| {
             cut[j] && !sh.mask[j] && {
                 let z = depth(j);
-                z > 0.0 && z <= zp + AWAY_DEEPER_MAX_M && dist3(point(j), palm) <= AWAY_EXTENT_M
+                z > 0.0
+                    && z <= zp + AWAY_DEEPER_MAX_M
+                    && dist3(point(j), palm) <= crate::hand::HAND_EXTENT_M
             }
         })
         .collect();
@@ -1037,7 +1015,7 @@ fn away_tips(
             touches |= near[j];
             let z = depth(j);
             area += (z / k.fx) * (z / k.fy);
-            for i in neighbours_within(roi, j, AWAY_JOIN_PX) {
+            for i in neighbours8(roi, j) {
                 if !cut[i] || (depth(i) - z).abs() > AWAY_STEP_M {
                     continue;
                 }
@@ -1086,17 +1064,6 @@ fn away_tips(
                 .iter()
                 .map(|&j| ((roi.y0 + j / roi.w) * w + roi.x0 + j % roi.w) as u32),
         );
-    }
-    // One finger: a hand points away with its index finger alone (a fist's fingers curl
-    // toward the palm, a thumb lies in the band). Several groups are that finger's pixels
-    // fallen apart (flying pixels, a gap), or a group beside it that is not a finger (with the
-    // palm-error margin, read as `pistol` in held-out frames); the farthest end is the tip.
-    if let Some(far) = tips
-        .iter()
-        .copied()
-        .max_by(|a, b| dist3(a.p, palm).total_cmp(&dist3(b.p, palm)))
-    {
-        tips = vec![far];
     }
     (tips, pixels)
 }
