@@ -132,6 +132,14 @@ pub fn score(r: &TeachResult, scene: &Scene) -> (Outcome, Option<[f64; 2]>, Opti
 
 /// Teaches the randomized scene of `seed` and scores it.
 pub fn run_one(seed: u64, gpu: Option<&Arc<crate::gpu::GpuContext>>) -> Result<Case, String> {
+    run_one_with_result(seed, gpu).map(|(c, _)| c)
+}
+
+/// [`run_one`], with the teach-in's own result (its events, planes and path) beside the case.
+pub fn run_one_with_result(
+    seed: u64,
+    gpu: Option<&Arc<crate::gpu::GpuContext>>,
+) -> Result<(Case, TeachResult), String> {
     let rs: RandomScene = generate(seed);
     let mut scene = Scene::from_config(rs.cfg.clone(), std::path::Path::new("random"))
         .map_err(|e| e.to_string())?;
@@ -149,7 +157,7 @@ pub fn run_one(seed: u64, gpu: Option<&Arc<crate::gpu::GpuContext>>) -> Result<C
         return Err(format!("seed {seed}: {e}"));
     }
     let (outcome, errors_mm, detail) = score(&r, &scene);
-    Ok(Case {
+    let case = Case {
         seed,
         sensor: rs.sensor.name(),
         style: rs.style_name(),
@@ -160,7 +168,8 @@ pub fn run_one(seed: u64, gpu: Option<&Arc<crate::gpu::GpuContext>>) -> Result<C
         outcome,
         errors_mm,
         detail,
-    })
+    };
+    Ok((case, r))
 }
 
 /// Runs `n` seeds from `first`.

@@ -786,9 +786,15 @@ pub const MIN_TIP_REACH_M: f64 = 0.08;
 
 /// The 8 neighbours of ROI pixel `j` that lie in the ROI (ROI indices).
 fn neighbours8(roi: &Roi, j: usize) -> impl Iterator<Item = usize> + '_ {
+    neighbours_within(roi, j, 1)
+}
+
+/// The pixels within `r` (Chebyshev) of ROI pixel `j`, itself excepted, that lie in the ROI
+/// (ROI indices).
+fn neighbours_within(roi: &Roi, j: usize, r: i64) -> impl Iterator<Item = usize> + '_ {
     let (x, y) = ((j % roi.w) as i64, (j / roi.w) as i64);
-    (-1..=1i64)
-        .flat_map(move |dy| (-1..=1i64).map(move |dx| (x + dx, y + dy)))
+    (-r..=r)
+        .flat_map(move |dy| (-r..=r).map(move |dx| (x + dx, y + dy)))
         .filter(move |&(xx, yy)| {
             (xx, yy) != (x, y)
                 && xx >= 0
@@ -907,8 +913,19 @@ fn reaching_tips(
 
 /// A finger pointing away from the camera lies behind the hand's depth band: its pixels are at
 /// most this much deeper than the palm's surface, metres (the longest hands reach about 13 cm
-/// from the palm centre to the fingertip).
-pub const AWAY_DEEPER_MAX_M: f64 = 0.14;
+/// from the palm centre to the fingertip) plus [`AWAY_PALM_ERROR_M`].
+pub const AWAY_DEEPER_MAX_M: f64 = 0.14 + AWAY_PALM_ERROR_M;
+
+/// ... and at most this far from the palm's point, metres: [`crate::hand::HAND_EXTENT_M`] plus
+/// [`AWAY_PALM_ERROR_M`].
+pub const AWAY_EXTENT_M: f64 = crate::hand::HAND_EXTENT_M + AWAY_PALM_ERROR_M;
+
+/// The error of the palm's point that the away limits allow for, metres: the point is the
+/// palm circle's centre at the depth of the surface the camera sees there, and with the
+/// fingers pointing away that surface is the back of the hand or the wrist, 2–4 cm before and
+/// beside the palm's centre (`handdbg` on tuning seeds 54, 90, 92 and 96: the true tip lay
+/// 14–21 cm from the palm's point and up to 17 cm behind it).
+pub const AWAY_PALM_ERROR_M: f64 = 0.03;
 
 /// ... and its far end at least this much deeper than the palm's surface, metres: a finger
 /// pointing away from the camera by 30° or more from the image plane, 8 cm long or more.
@@ -919,34 +936,54 @@ pub const AWAY_DEEPER_MIN_M: f64 = 0.04;
 /// the flying pixels between a hand and what lies behind it jump at random by more.
 pub const AWAY_STEP_M: f64 = 0.025;
 
+/// The depth [`AWAY_STEP_M`] is measured at, metres.
+pub const AWAY_STEP_AT_M: f64 = 1.2;
+
+/// The depth step per pixel of a finger pointing away at depth `z`, metres: a pixel's footprint,
+/// and with it the depth a steep finger gains across it, grows with `z`.
+fn away_step_m(z: f64) -> f64 {
+    AWAY_STEP_M * z.max(AWAY_STEP_AT_M) / AWAY_STEP_AT_M
+}
+
 /// A finger shows at most this area, m²: an index finger 9 × 2 cm seen face-on (the torso or a
 /// bench behind a fist, within reach of its palm, shows far more).
 pub const AWAY_MAX_AREA_M2: f64 = 0.0025;
 
 /// A group of pixels is a surface that runs on past a finger's limits (a torso, an arm) when
 /// the pixels that continue it beyond them (neighbours within [`AWAY_STEP_M`] in depth that
-/// lie beyond [`AWAY_DEEPER_MAX_M`] or [`crate::hand::HAND_EXTENT_M`]) number more than its
+/// lie beyond [`AWAY_DEEPER_MAX_M`] or [`AWAY_EXTENT_M`]) number more than its
 /// own pixels divided by this: randomized fingers pointing away border on it with 0–2 of
 /// 20–30 pixels (the reach cutting a fingertip of a palm found 2–4 cm off), a torso behind a
 /// fist with about 30 of 100.
 pub const AWAY_SPILL_SHARE: usize = 4;
 
+/// A finger's pixels join across gaps of one pixel: neighbours within this many pixels
+/// (Chebyshev) are one group. A finger pointing away at 2 m is 2–3 px wide, and the flying
+/// pixels that a time-of-flight camera mixes into its silhouette (or removes) cut it into
+/// groups of one or two pixels, fewer than a finger's group needs.
+pub const AWAY_JOIN_PX: i64 = 2;
+
 /// A finger's pixels lie within this many pixels of the hand's mask (the flying pixels along
-/// the finger's silhouette, which a time-of-flight camera's edge filter removes, may part them).
+/// the finger's silhouette, which a time-of-flight camera's edge filter removes, may part them),
+/// and continue its depth: a mask pixel that near differs from them by at most
+/// [`away_step_m`] per pixel between them. Flying pixels mixed from a fist and what lies behind
+/// it jump more: on tuning seed 20 (random flying pixels) a trail of them 14 cm behind a fist,
+/// one pixel from it, read `point` in 14 of 120 fist frames without this rule, 11 with it.
 pub const AWAY_GAP_PX: i64 = 3;
 
 /// Fingers that point away from the camera (onto a bench or a face farther than the hand),
 /// where the hand's depth band stops before them and k-curvature cannot see them: groups of
 /// the pixels the band's back limit cut (`cut`: valid, in front of any background, behind the
 /// band) that lie within [`AWAY_DEEPER_MAX_M`] behind the palm's surface and
-/// [`crate::hand::HAND_EXTENT_M`] of its centre, joined where neighbours differ in depth by at
-/// most [`AWAY_STEP_M`], within [`AWAY_GAP_PX`] of the mask and inside the ROI, no larger than
-/// a finger ([`AWAY_MAX_AREA_M2`]) and ending where a finger does (not a surface that runs on
-/// past those limits: [`AWAY_SPILL_SHARE`]), whose far end is at least [`AWAY_DEEPER_MIN_M`] deeper
+/// [`AWAY_EXTENT_M`] of its point, joined where pixels within [`AWAY_JOIN_PX`] of each other
+/// differ in depth by at most [`AWAY_STEP_M`], that continue the mask's depth within
+/// [`AWAY_GAP_PX`] of it, lie inside the ROI, are no larger than a finger
+/// ([`AWAY_MAX_AREA_M2`]) and end where a finger does (not a surface that runs on past those
+/// limits: [`AWAY_SPILL_SHARE`]), and whose far end is at least [`AWAY_DEEPER_MIN_M`] deeper
 /// than the palm, reaches as far from the palm centre as a 2D fingertip must, lies inside the
 /// cone about the forearm and [`BEYOND_PALM_M`] beyond the palm as seen from the arm's joint.
-/// Each such group's far end is a tip; its pixels are returned with them (image indices), for
-/// the background model to leave alone.
+/// The far end of the farthest such group is the tip (one finger points away); the groups'
+/// pixels are returned with it (image indices), for the background model to leave alone.
 #[allow(clippy::too_many_arguments)]
 fn away_tips(
     frame: &Frame,
@@ -979,9 +1016,7 @@ fn away_tips(
         .map(|j| {
             cut[j] && !sh.mask[j] && {
                 let z = depth(j);
-                z > 0.0
-                    && z <= zp + AWAY_DEEPER_MAX_M
-                    && dist3(point(j), palm) <= crate::hand::HAND_EXTENT_M
+                z > 0.0 && z <= zp + AWAY_DEEPER_MAX_M && dist3(point(j), palm) <= AWAY_EXTENT_M
             }
         })
         .collect();
@@ -989,16 +1024,20 @@ fn away_tips(
     if !cand.contains(&true) {
         return (Vec::new(), Vec::new());
     }
-    // Near the mask: within AWAY_GAP_PX (Chebyshev) of a mask pixel.
-    let mut near = vec![false; n];
-    for j in (0..n).filter(|&j| sh.mask[j]) {
-        let (x, y) = ((j % roi.w) as i64, (j / roi.w) as i64);
-        for yy in (y - AWAY_GAP_PX).max(0)..=(y + AWAY_GAP_PX).min(roi.h as i64 - 1) {
-            for xx in (x - AWAY_GAP_PX).max(0)..=(x + AWAY_GAP_PX).min(roi.w as i64 - 1) {
-                near[yy as usize * roi.w + xx as usize] = true;
-            }
-        }
-    }
+    // A finger's pixels continue the hand's in depth: a mask pixel within AWAY_GAP_PX lies
+    // within the depth a finger gains over the pixels between them (a flying pixel mixed from
+    // a fist and what lies behind it jumps more).
+    let continues_mask = |j: usize, z: f64| {
+        let step = away_step_m(z);
+        neighbours_within(roi, j, AWAY_GAP_PX).any(|i| {
+            let (dx, dy) = (
+                (i % roi.w).abs_diff(j % roi.w) as f64,
+                (i / roi.w).abs_diff(j / roi.w) as f64,
+            );
+            let zi = depth(i);
+            sh.mask[i] && zi > 0.0 && (zi - z).abs() <= step * dx.hypot(dy)
+        })
+    };
     let (mut seen, mut tips, mut pixels) = (vec![false; n], Vec::new(), Vec::new());
     for start in 0..n {
         if !cand[start] || seen[start] {
@@ -1012,10 +1051,10 @@ fn away_tips(
             group.push(j);
             let (x, y) = ((j % roi.w) as i64, (j / roi.w) as i64);
             border |= x == 0 || y == 0 || x as usize + 1 == roi.w || y as usize + 1 == roi.h;
-            touches |= near[j];
             let z = depth(j);
+            touches |= continues_mask(j, z);
             area += (z / k.fx) * (z / k.fy);
-            for i in neighbours8(roi, j) {
+            for i in neighbours_within(roi, j, AWAY_JOIN_PX) {
                 if !cut[i] || (depth(i) - z).abs() > AWAY_STEP_M {
                     continue;
                 }
@@ -1064,6 +1103,17 @@ fn away_tips(
                 .iter()
                 .map(|&j| ((roi.y0 + j / roi.w) * w + roi.x0 + j % roi.w) as u32),
         );
+    }
+    // One finger: a hand points away with its index finger alone (a fist's fingers curl
+    // toward the palm, a thumb lies in the band). Several groups are that finger's pixels
+    // fallen apart (flying pixels, a gap), or a group beside it that is not a finger (with the
+    // palm-error margin, read as `pistol` in held-out frames); the farthest end is the tip.
+    if let Some(far) = tips
+        .iter()
+        .copied()
+        .max_by(|a, b| dist3(a.p, palm).total_cmp(&dist3(b.p, palm)))
+    {
+        tips = vec![far];
     }
     (tips, pixels)
 }

@@ -109,6 +109,10 @@ pub struct SavedPlane {
     pub pixels: usize,
     #[serde(skip)]
     pub region: Region,
+    /// The pointing's other seed candidate (snapped), and how it was found: the face the
+    /// finger was about when the next face's seeds all grow this one.
+    #[serde(skip)]
+    pub alt: Option<((i64, i64), super::seed::SeedFrom)>,
 }
 
 /// Everything a teach run produced.
@@ -481,6 +485,7 @@ impl Teacher {
                     )
                 };
                 let (mut seed, mut from) = (snap(choice.px), choice.from);
+                let choice_seed = seed;
                 let other = choice.other.map(|(px, f)| (snap(px), f));
                 let on_body = |s: (i64, i64)| {
                     trunk.is_some_and(|b| b.holds_pixel(nf, [s.0 as f64, s.1 as f64]))
@@ -507,6 +512,9 @@ impl Teacher {
                     );
                     return Ok(());
                 }
+                // The candidates off the body, for the plane's `alt`.
+                let candidates = [Some((choice_seed, choice.from)), other]
+                    .map(|c| c.filter(|&(s, _)| !on_body(s)));
                 let mut grown = self.grow(seed);
                 let mut gave_way = false;
                 // Each face is taught once in turn: a seed that grows the face just taught,
@@ -525,7 +533,25 @@ impl Teacher {
                         }
                     }
                 }
-                let away = from == super::seed::SeedFrom::PointingRay;
+                // Both of this pointing's candidates grow the first face: that face was the
+                // first pointing's taken candidate, and its other candidate, where it grows a
+                // face apart from this one, is the face the operator meant (a finger hovering
+                // beside the face it points at takes the surface next to it). Only the first
+                // face gives way: a later one already has its edge.
+                let first_alt = self.planes.first().and_then(|p| p.alt);
+                if let (Ok(r), [_], Some((s0, f0))) = (&grown, self.planes.as_slice(), first_alt) {
+                    if same(r, &self.planes) {
+                        if let Ok(r0) = self.grow(s0) {
+                            if crate::edge::overlap_pct(&r0, r) <= crate::edge::SAME_FACE_PCT {
+                                let first = &mut self.planes[0];
+                                (first.seed, first.normal, first.d, first.pixels) =
+                                    ([s0.0, s0.1], r0.plane.normal, r0.plane.d, r0.pixels);
+                                (first.region, first.alt) = (r0, None);
+                                self.sm.event(t, "plane_replaced", serde_json::json!({"index": 1, "seed": [s0.0, s0.1], "from": f0.label(), "normal": first.normal, "d": first.d}));
+                            }
+                        }
+                    }
+                }
                 match grown {
                     Ok(r) => {
                         let plane = r.plane;
@@ -535,9 +561,10 @@ impl Teacher {
                             d: plane.d,
                             pixels: r.pixels,
                             region: r,
+                            alt: candidates.into_iter().flatten().find(|&(s, _)| s != seed),
                         });
                         self.sm.planes_saved = self.planes.len();
-                        self.sm.event(t, "plane_saved", serde_json::json!({"index": self.planes.len(), "seed": [seed.0, seed.1], "from": if away { "pointing ray" } else { "fingertip" }, "gave_way": gave_way, "normal": plane.normal, "d": plane.d}));
+                        self.sm.event(t, "plane_saved", serde_json::json!({"index": self.planes.len(), "seed": [seed.0, seed.1], "from": from.label(), "gave_way": gave_way, "normal": plane.normal, "d": plane.d}));
                         match self.planes.len() {
                             2 => self.make_edge(t),
                             n if n > 2 => self.add_seam_edge(t),

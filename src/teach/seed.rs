@@ -17,6 +17,16 @@ pub enum SeedFrom {
     PointingRay,
 }
 
+impl SeedFrom {
+    /// How the session's events name it.
+    pub fn label(self) -> &'static str {
+        match self {
+            SeedFrom::Fingertip => "fingertip",
+            SeedFrom::PointingRay => "pointing ray",
+        }
+    }
+}
+
 /// The index of the pixel nearest `(u, v)`, inside the image.
 fn pixel_index(nf: &NormalFrame, u: f64, v: f64) -> Option<usize> {
     let k = &nf.k;
