@@ -1052,7 +1052,7 @@ fn away_tips(
             let (x, y) = ((j % roi.w) as i64, (j / roi.w) as i64);
             border |= x == 0 || y == 0 || x as usize + 1 == roi.w || y as usize + 1 == roi.h;
             let z = depth(j);
-            touches |= continues_mask(j, z);
+            touches = touches || continues_mask(j, z);
             area += (z / k.fx) * (z / k.fy);
             for i in neighbours_within(roi, j, AWAY_JOIN_PX) {
                 if !cut[i] || (depth(i) - z).abs() > AWAY_STEP_M {

@@ -115,6 +115,24 @@ pub struct SavedPlane {
     pub alt: Option<((i64, i64), super::seed::SeedFrom)>,
 }
 
+impl SavedPlane {
+    /// The plane grown from `seed` as `region`, with the pointing's other candidate.
+    fn grown(
+        seed: (i64, i64),
+        region: Region,
+        alt: Option<((i64, i64), super::seed::SeedFrom)>,
+    ) -> SavedPlane {
+        SavedPlane {
+            seed: [seed.0, seed.1],
+            normal: region.plane.normal,
+            d: region.plane.d,
+            pixels: region.pixels,
+            region,
+            alt,
+        }
+    }
+}
+
 /// Everything a teach run produced.
 #[derive(Debug, Serialize)]
 pub struct TeachResult {
@@ -543,10 +561,8 @@ impl Teacher {
                     if same(r, &self.planes) {
                         if let Ok(r0) = self.grow(s0) {
                             if crate::edge::overlap_pct(&r0, r) <= crate::edge::SAME_FACE_PCT {
-                                let first = &mut self.planes[0];
-                                (first.seed, first.normal, first.d, first.pixels) =
-                                    ([s0.0, s0.1], r0.plane.normal, r0.plane.d, r0.pixels);
-                                (first.region, first.alt) = (r0, None);
+                                self.planes[0] = SavedPlane::grown(s0, r0, None);
+                                let first = &self.planes[0];
                                 self.sm.event(t, "plane_replaced", serde_json::json!({"index": 1, "seed": [s0.0, s0.1], "from": f0.label(), "normal": first.normal, "d": first.d}));
                             }
                         }
@@ -555,14 +571,8 @@ impl Teacher {
                 match grown {
                     Ok(r) => {
                         let plane = r.plane;
-                        self.planes.push(SavedPlane {
-                            seed: [seed.0, seed.1],
-                            normal: plane.normal,
-                            d: plane.d,
-                            pixels: r.pixels,
-                            region: r,
-                            alt: candidates.into_iter().flatten().find(|&(s, _)| s != seed),
-                        });
+                        let alt = candidates.into_iter().flatten().find(|&(s, _)| s != seed);
+                        self.planes.push(SavedPlane::grown(seed, r, alt));
                         self.sm.planes_saved = self.planes.len();
                         self.sm.event(t, "plane_saved", serde_json::json!({"index": self.planes.len(), "seed": [seed.0, seed.1], "from": from.label(), "gave_way": gave_way, "normal": plane.normal, "d": plane.d}));
                         match self.planes.len() {
