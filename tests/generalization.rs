@@ -338,3 +338,54 @@ fn a_first_face_taken_beside_the_one_pointed_at_gives_way_to_its_other_candidate
     let e = c.errors_mm.unwrap();
     assert!(e.iter().all(|e| *e < SUCCESS_MM), "corners {e:?} mm");
 }
+
+// Tuning seed 60 (hover, footprint): the second pointing hovers 21 cm from a face seen at a
+// grazing angle, and its mean ray, 3.7° off the spot pointed at, meets the first face 13 px
+// below it ("both seeds grew the same plane"). Within the ray's uncertainty cone
+// (RAY_CONE_DEG) the face beside the first one is the second face (`plane_moved`).
+#[test]
+fn a_second_ray_that_lands_on_the_first_face_takes_the_face_beside_it_in_its_cone() {
+    let (c, r) = pointpath::eval::teach::run_one_with_result(60, None).unwrap();
+    assert_eq!((c.sensor, c.style), ("footprint", "hover"));
+    let moved: Vec<_> = r
+        .events
+        .iter()
+        .filter(|e| e.kind == "plane_moved")
+        .collect();
+    assert_eq!(moved.len(), 1, "{:?}", r.events);
+    let deg = moved[0].detail["ray_deg"].as_f64().unwrap();
+    assert!(
+        deg <= pointpath::teach::seed::RAY_CONE_DEG,
+        "moved {deg}° off the ray"
+    );
+    assert_eq!(c.outcome, Outcome::Success, "{:?}", c.detail);
+    let e = c.errors_mm.unwrap();
+    assert!(e.iter().all(|e| *e < SUCCESS_MM), "corners {e:?} mm");
+}
+
+// Tuning seed 77 (hover, contact holes): on the way from the first pointing into its fist, the
+// hand reads `point` for half a second with its tip against the first face, and the fist
+// confirms it: a second face from the fingertip that grows the first one. A touching finger
+// names its face, so that pointing is dropped (a cone search took the bench beside it, 285 mm
+// off the face, and the path ran along the bench), and the real second pointing teaches.
+#[test]
+fn a_touch_on_the_first_face_again_is_dropped_not_moved_in_the_cone() {
+    let (c, r) = pointpath::eval::teach::run_one_with_result(77, None).unwrap();
+    assert!(
+        r.events.iter().all(|e| e.kind != "plane_moved"),
+        "{:?}",
+        r.events
+    );
+    let dropped = r.events.iter().any(|e| {
+        e.kind == "error"
+            && e.detail["message"]
+                .as_str()
+                .is_some_and(|m| m.contains("same plane"))
+    });
+    assert!(
+        dropped,
+        "the touch on the first face was not dropped: {:?}",
+        r.events
+    );
+    assert_eq!(c.outcome, Outcome::Success, "{:?}", c.detail);
+}

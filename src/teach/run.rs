@@ -2,6 +2,7 @@
 
 use super::hands::{HandChoice, HandSelector};
 use super::jog::{self, JogParams, Twist};
+use super::seed::{SeedFrom, RAY_CONE_DEG};
 use super::{Action, StateMachine, TeachParams};
 use crate::background::{Background, BackgroundParams};
 use crate::edge::{find_edge, EdgeParams, EdgeResult, Method};
@@ -17,6 +18,11 @@ use std::sync::Arc;
 
 /// How far a pointed pixel may be moved to the most planar seed patch nearby, pixels.
 pub const SNAP_RADIUS_PX: i64 = 4;
+
+/// Seeds grown at most when a second face is searched for around its pointing's ray
+/// (`cone_second_face`): a face meets rays over a few degrees, and each grow costs a few
+/// milliseconds on the CPU.
+pub const CONE_GROWS: usize = 6;
 
 /// Teach-loop errors (bad input, no GPU when one is demanded).
 #[derive(Debug, thiserror::Error)]
@@ -494,6 +500,11 @@ impl Teacher {
                 let trunk = trunk.as_ref();
                 let nf = self.normal_frame()?;
                 let choice = super::seed::choose(nf, tip_px, tip_p, ray_from, trunk);
+                // What the pointing gave, for the session's events: its steady fingertip and
+                // the ray's direction (camera frame).
+                let ray_dir = nalgebra::Vector3::from(tip_p) - nalgebra::Vector3::from(ray_from);
+                let ray_dir = ray_dir.try_normalize(1e-9).unwrap_or_default();
+                let pointing = serde_json::json!({"tip_px": tip_px, "tip": tip_p, "ray": [ray_dir.x, ray_dir.y, ray_dir.z]});
                 let snap = |px: [f64; 2]| {
                     super::seed::snap(
                         nf,
@@ -526,7 +537,7 @@ impl Teacher {
                     self.sm.event(
                         t,
                         "error",
-                        serde_json::json!({"message": message, "seed": [seed.0, seed.1]}),
+                        serde_json::json!({"message": message, "seed": [seed.0, seed.1], "pointing": pointing}),
                     );
                     return Ok(());
                 }
@@ -574,18 +585,40 @@ impl Teacher {
                         let alt = candidates.into_iter().flatten().find(|&(s, _)| s != seed);
                         self.planes.push(SavedPlane::grown(seed, r, alt));
                         self.sm.planes_saved = self.planes.len();
-                        self.sm.event(t, "plane_saved", serde_json::json!({"index": self.planes.len(), "seed": [seed.0, seed.1], "from": from.label(), "gave_way": gave_way, "normal": plane.normal, "d": plane.d}));
+                        self.sm.event(t, "plane_saved", serde_json::json!({"index": self.planes.len(), "seed": [seed.0, seed.1], "from": from.label(), "gave_way": gave_way, "normal": plane.normal, "d": plane.d, "pointing": pointing}));
                         match self.planes.len() {
-                            2 => self.make_edge(t),
+                            // A finger touching a face names it; a ray only within its
+                            // uncertainty (tuning seed 77: a brief pointing on the way into a
+                            // fist touched the first face again, and its cone found the bench).
+                            2 => {
+                                let ray = (from == SeedFrom::PointingRay)
+                                    .then_some((tip_p, ray_dir.into()));
+                                self.make_edge(t, ray)
+                            }
                             n if n > 2 => self.add_seam_edge(t),
                             _ => {}
                         }
                     }
-                    Err(e) => self.sm.event(
-                        t,
-                        "error",
-                        serde_json::json!({"message": e.to_string(), "seed": [seed.0, seed.1]}),
-                    ),
+                    Err(e) => {
+                        // A second face whose seed grows no plane: the face nearest the ray
+                        // that has an edge with the first, within the ray's uncertainty.
+                        let cone = (self.planes.len() == 1)
+                            .then(|| self.cone_second_face((tip_p, ray_dir.into()), &[]))
+                            .flatten();
+                        if let Some((s2, r, deg)) = cone {
+                            let plane = r.plane;
+                            self.planes.push(SavedPlane::grown(s2, r, None));
+                            self.sm.planes_saved = self.planes.len();
+                            self.sm.event(t, "plane_saved", serde_json::json!({"index": 2, "seed": [s2.0, s2.1], "from": from.label(), "gave_way": false, "ray_deg": deg, "moved_from": [seed.0, seed.1], "reason": e.to_string(), "normal": plane.normal, "d": plane.d, "pointing": pointing}));
+                            self.make_edge(t, None);
+                        } else {
+                            self.sm.event(
+                                t,
+                                "error",
+                                serde_json::json!({"message": e.to_string(), "seed": [seed.0, seed.1], "pointing": pointing}),
+                            );
+                        }
+                    }
                 }
             }
             Action::EndSeam => {
@@ -658,7 +691,51 @@ impl Teacher {
         Ok(())
     }
 
-    fn make_edge(&mut self, t: f64) {
+    /// The second face from the seed pixels that rays within [`RAY_CONE_DEG`] of a pointing's
+    /// `ray` (its tip and unit direction) meet, nearest the axis first, off the first face and
+    /// the regions already `tried`: the first whose region has an edge with the first face
+    /// (apart from it, not parallel, sharing a boundary), with its seed and the ray's angle
+    /// from the axis, degrees. At most [`CONE_GROWS`] seeds are grown.
+    fn cone_second_face(
+        &mut self,
+        ray: ([f64; 3], [f64; 3]),
+        tried: &[&Region],
+    ) -> Option<((i64, i64), Region, f64)> {
+        let nf = self.nf.as_ref()?;
+        let trunk = self.trunk;
+        let hits = super::seed::cone_hits(nf, ray.0, ray.1, trunk.as_ref(), RAY_CONE_DEG);
+        let w = nf.k.width as i64;
+        let patch = self.o.grow.seed_patch as i64;
+        let (mut grown, mut attempts): (Vec<Region>, usize) = (Vec::new(), 0);
+        for (px, deg) in hits {
+            let nf = self.nf.as_ref()?;
+            let (u, v) = (px[0].round() as i64, px[1].round() as i64);
+            let seed = super::seed::snap(nf, (u, v), SNAP_RADIUS_PX, patch);
+            let inside = |r: &Region, (x, y): (i64, i64)| r.mask[(y * w + x) as usize];
+            let first = &self.planes[0].region;
+            if [(u, v), seed].into_iter().any(|p| {
+                inside(first, p)
+                    || tried.iter().any(|r| inside(r, p))
+                    || grown.iter().any(|r| inside(r, p))
+                    || trunk.is_some_and(|b| b.holds_pixel(nf, [p.0 as f64, p.1 as f64]))
+            }) {
+                continue;
+            }
+            if attempts == CONE_GROWS {
+                break;
+            }
+            attempts += 1;
+            let Ok(r) = self.grow(seed) else { continue };
+            let nf = self.nf.as_ref()?;
+            if find_edge(nf, &self.planes[0].region, &r, &self.o.edge).is_ok() {
+                return Some((seed, r, deg));
+            }
+            grown.push(r);
+        }
+        None
+    }
+
+    fn make_edge(&mut self, t: f64, ray: Option<([f64; 3], [f64; 3])>) {
         // Both planes from the same, latest normal frame: the first one grown again from its
         // seed (the background has learned more since it was saved).
         let first = (self.planes[0].seed[0], self.planes[0].seed[1]);
@@ -693,6 +770,19 @@ impl Teacher {
                 self.edge = Some(e);
             }
             Err(err) => {
+                // The ray's hit lay on the first face, on a face beside it or on none: the
+                // face nearest the ray that has an edge with the first one, within the ray's
+                // uncertainty.
+                if let Some(ray) = ray {
+                    let tried = self.planes[1].region.clone();
+                    if let Some((seed, region, deg)) = self.cone_second_face(ray, &[&tried]) {
+                        let from = self.planes[1].seed;
+                        self.planes[1] = SavedPlane::grown(seed, region, None);
+                        let p = &self.planes[1];
+                        self.sm.event(t, "plane_moved", serde_json::json!({"index": 2, "from_seed": from, "seed": [seed.0, seed.1], "ray_deg": deg, "reason": err.to_string(), "normal": p.normal, "d": p.d}));
+                        return self.make_edge(t, None);
+                    }
+                }
                 // Keep the first plane: the operator points at the second face again.
                 let p = self.planes.pop();
                 self.sm.planes_saved = self.planes.len();

@@ -141,6 +141,58 @@ pub fn ray_to_surface(
     None
 }
 
+/// A pointing ray's uncertainty, degrees: the cone around a hold's mean ray within which the
+/// face pointed at lies. A hold's mean ray was off the line from its tip to the pointed spot
+/// by 0.4–4.4° (hovering, 12 pointings of tuning seeds 40–239 whose fingertip was found), and
+/// one frame's by 2.9° median, 9.5° p90 (seeds 40–60); hovering 20–40 cm from a face seen at
+/// a grazing angle, 4° moves the ray's hit by 5–15 cm, onto the face beside it.
+pub const RAY_CONE_DEG: f64 = 8.0;
+
+/// Where rays from `tip` within `max_deg` of unit `dir` meet the surface of `nf` (off the
+/// operator's `trunk`), nearest the axis first: the axis, then rings every [`CONE_RING_DEG`]
+/// with [`CONE_SPOKES`] rays each; the pixel and the ray's angle from the axis, degrees.
+pub fn cone_hits(
+    nf: &NormalFrame,
+    tip: [f64; 3],
+    dir: [f64; 3],
+    trunk: Option<&Trunk>,
+    max_deg: f64,
+) -> Vec<([f64; 2], f64)> {
+    let d = nalgebra::Vector3::from(dir);
+    let Some(d) = d.try_normalize(1e-9) else {
+        return Vec::new();
+    };
+    // Two unit vectors across the axis.
+    let helper = if d.x.abs() < 0.9 {
+        nalgebra::Vector3::x()
+    } else {
+        nalgebra::Vector3::y()
+    };
+    let e1 = d.cross(&helper).normalize();
+    let e2 = d.cross(&e1);
+    let mut hits = Vec::new();
+    let rings = (max_deg / CONE_RING_DEG).floor() as usize;
+    for ring in 0..=rings {
+        let a = (ring as f64 * CONE_RING_DEG).to_radians();
+        // The axis itself once.
+        for k in 0..if ring == 0 { 1 } else { CONE_SPOKES } {
+            let phi = k as f64 * std::f64::consts::TAU / CONE_SPOKES as f64;
+            let r = d * a.cos() + (e1 * phi.cos() + e2 * phi.sin()) * a.sin();
+            if let Some((px, _)) = ray_to_surface(nf, tip, [r.x, r.y, r.z], trunk) {
+                hits.push((px, a.to_degrees()));
+            }
+        }
+    }
+    hits
+}
+
+/// The angle between the rings of [`cone_hits`], degrees: 1° moves a hit 3–7 mm at 20–40 cm,
+/// 1–2 px at 2 m.
+pub const CONE_RING_DEG: f64 = 1.0;
+
+/// Rays per ring of [`cone_hits`]: every 30°.
+pub const CONE_SPOKES: usize = 12;
+
 /// The surface pixel of `nf` nearest in 3D to `p` among those within `radius_m` of it (searched
 /// in the image around `p`'s projection) and off the operator's `trunk`, with its distance.
 pub fn nearest_surface(
@@ -304,6 +356,55 @@ pub fn snap(nf: &NormalFrame, (u, v): (i64, i64), radius: i64, patch: i64) -> (i
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A wall facing the camera 1 m away, a tip 20 cm in front of it pointing straight at it:
+    /// the cone's rays come nearest the axis first, the axis's hit first, each ray's hit where a
+    /// ray at its angle meets the wall (within the march's 4 mm step, under a pixel here), and
+    /// none beyond the cone.
+    #[test]
+    fn a_cone_hits_the_wall_ring_by_ring() {
+        let k = crate::frame::Intrinsics::centred(200, 200, 200.0);
+        let n = k.len();
+        let mut nf = NormalFrame {
+            k,
+            depth_mm: vec![1000.0; n],
+            vertices: vec![[0.0; 4]; n],
+            normals: vec![[0.0, 0.0, -1.0, 1.0]; n],
+        };
+        for i in 0..n {
+            let (u, v) = ((i % 200) as f64, (i / 200) as f64);
+            nf.vertices[i] = [
+                ((u - k.cx) / k.fx) as f32,
+                ((v - k.cy) / k.fy) as f32,
+                1.0,
+                1.0,
+            ];
+        }
+        let tip = [0.0, 0.0, 0.8];
+        let hits = cone_hits(&nf, tip, [0.0, 0.0, 1.0], None, 8.0);
+        assert_eq!(hits.len(), 1 + 8 * CONE_SPOKES, "every ray meets the wall");
+        assert_eq!(hits[0].1, 0.0);
+        assert!((hits[0].0[0] - k.cx).abs() < 0.5 && (hits[0].0[1] - k.cy).abs() < 0.5);
+        assert!(
+            hits.windows(2).all(|w| w[0].1 <= w[1].1),
+            "nearest the axis first"
+        );
+        for (px, deg) in &hits {
+            assert!(*deg <= 8.0 + 1e-9);
+            // 20 cm to the wall at `deg`: the hit is 0.2·tan(deg) m off the axis, on the wall
+            // at 1 m, so 200 px per metre.
+            let want = 0.2 * deg.to_radians().tan() * 200.0;
+            let got = (px[0] - k.cx).hypot(px[1] - k.cy);
+            assert!(
+                (got - want).abs() < 1.0,
+                "{deg}°: {got:.2} px off the axis, {want:.2} wanted"
+            );
+        }
+        assert!(
+            cone_hits(&nf, tip, [0.0, 0.0, 0.0], None, 8.0).is_empty(),
+            "no direction"
+        );
+    }
 
     /// A flat wall facing the camera with every third column invalid (a structured-light
     /// sensor's holes): the snapped seed is always a valid pixel, near the pointed one.
