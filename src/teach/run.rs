@@ -704,12 +704,16 @@ impl Teacher {
         let nf = self.nf.as_ref()?;
         let trunk = self.trunk;
         let hits = super::seed::cone_hits(nf, ray.0, ray.1, trunk.as_ref(), RAY_CONE_DEG);
-        let w = nf.k.width as i64;
+        let (w, h) = (nf.k.width as i64, nf.k.height as i64);
         let patch = self.o.grow.seed_patch as i64;
         let (mut grown, mut attempts): (Vec<Region>, usize) = (Vec::new(), 0);
         for (px, deg) in hits {
             let nf = self.nf.as_ref()?;
-            let (u, v) = (px[0].round() as i64, px[1].round() as i64);
+            // A hit within half a pixel of the image's far border rounds onto it.
+            let (u, v) = (
+                (px[0].round() as i64).clamp(0, w - 1),
+                (px[1].round() as i64).clamp(0, h - 1),
+            );
             let seed = super::seed::snap(nf, (u, v), SNAP_RADIUS_PX, patch);
             let inside = |r: &Region, (x, y): (i64, i64)| r.mask[(y * w + x) as usize];
             let first = &self.planes[0].region;
