@@ -746,6 +746,13 @@ impl Teacher {
         if let Ok(r) = self.grow(first) {
             self.planes[0].region = r;
         }
+        self.edge_of_faces(t, ray);
+    }
+
+    /// The edge of the two faces as they stand (the first already grown from the latest
+    /// normal frame), its path and events; where there is none, the second face from the
+    /// `ray`'s cone when one is given, else the second face dropped.
+    fn edge_of_faces(&mut self, t: f64, ray: Option<([f64; 3], [f64; 3])>) {
         let Some(nf) = self.nf.as_ref() else { return };
         match find_edge(
             nf,
@@ -784,7 +791,8 @@ impl Teacher {
                         self.planes[1] = SavedPlane::grown(seed, region, None);
                         let p = &self.planes[1];
                         self.sm.event(t, "plane_moved", serde_json::json!({"index": 2, "from_seed": from, "seed": [seed.0, seed.1], "ray_deg": deg, "reason": err.to_string(), "normal": p.normal, "d": p.d}));
-                        return self.make_edge(t, None);
+                        // The first face was grown from this normal frame just now.
+                        return self.edge_of_faces(t, None);
                     }
                 }
                 // Keep the first plane: the operator points at the second face again.
