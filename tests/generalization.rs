@@ -345,22 +345,47 @@ fn a_first_face_taken_beside_the_one_pointed_at_gives_way_to_its_other_candidate
 // (RAY_CONE_DEG) the face beside the first one is the second face (`plane_moved`).
 #[test]
 fn a_second_ray_that_lands_on_the_first_face_takes_the_face_beside_it_in_its_cone() {
-    let (c, r) = pointpath::eval::teach::run_one_with_result(60, None).unwrap();
-    assert_eq!((c.sensor, c.style), ("footprint", "hover"));
+    let moved = taught_with_one_move(60, ("footprint", "hover"));
+    let deg = moved["ray_deg"].as_f64().unwrap();
+    assert!(
+        deg <= pointpath::teach::seed::RAY_CONE_DEG,
+        "moved {deg}° off the ray"
+    );
+}
+
+/// Teaches randomized `seed` (of the sensor and pointing style `want`), checks that it
+/// succeeds with both corners within SUCCESS_MM after exactly one `plane_moved`, and returns
+/// that event's detail.
+fn taught_with_one_move(seed: u64, want: (&str, &str)) -> serde_json::Value {
+    let (c, r) = pointpath::eval::teach::run_one_with_result(seed, None).unwrap();
+    assert_eq!((c.sensor, c.style), want);
     let moved: Vec<_> = r
         .events
         .iter()
         .filter(|e| e.kind == "plane_moved")
         .collect();
     assert_eq!(moved.len(), 1, "{:?}", r.events);
-    let deg = moved[0].detail["ray_deg"].as_f64().unwrap();
-    assert!(
-        deg <= pointpath::teach::seed::RAY_CONE_DEG,
-        "moved {deg}° off the ray"
-    );
     assert_eq!(c.outcome, Outcome::Success, "{:?}", c.detail);
     let e = c.errors_mm.unwrap();
     assert!(e.iter().all(|e| *e < SUCCESS_MM), "corners {e:?} mm");
+    moved[0].detail.clone()
+}
+
+// Tuning seed 306 (hover, structured light): the second pointing's finger hovers within
+// TOUCH_M of the bench beside the part, so its seed is the bench pixel nearest the tip
+// (`seed::choose`), and the bench is parallel to the first face (the part's top): "the planes
+// are nearly parallel". The ray's hit, the pointing's other candidate, is the side face pointed
+// at: the second face moves there (`plane_moved`, to the pointing ray) and the path is right.
+#[test]
+fn a_hover_near_a_surface_parallel_to_the_first_face_takes_the_rays_face() {
+    let moved = taught_with_one_move(306, ("structured_light", "hover"));
+    assert_eq!(moved["to"], "pointing ray", "{moved}");
+    assert!(
+        moved["reason"]
+            .as_str()
+            .is_some_and(|m| m.contains("parallel")),
+        "{moved}"
+    );
 }
 
 // Tuning seed 77 (hover, contact holes): on the way from the first pointing into its fist, the

@@ -739,6 +739,25 @@ impl Teacher {
         None
     }
 
+    /// The second face from its pointing's other candidate, the pointing ray's hit
+    /// ([`SavedPlane::alt`]), when the face the finger was nearest has no edge with the first:
+    /// its seed and region, when that region has an edge with the first face.
+    fn other_second_face(&mut self) -> Option<((i64, i64), Region)> {
+        let (seed, from) = self.planes.get(1)?.alt?;
+        if from != SeedFrom::PointingRay {
+            return None;
+        }
+        let (w, first) = (self.nf.as_ref()?.k.width as i64, &self.planes[0].region);
+        if first.mask[(seed.1 * w + seed.0) as usize] {
+            return None;
+        }
+        let r = self.grow(seed).ok()?;
+        let nf = self.nf.as_ref()?;
+        find_edge(nf, &self.planes[0].region, &r, &self.o.edge)
+            .is_ok()
+            .then_some((seed, r))
+    }
+
     fn make_edge(&mut self, t: f64, ray: Option<([f64; 3], [f64; 3])>) {
         // Both planes from the same, latest normal frame: the first one grown again from its
         // seed (the background has learned more since it was saved).
@@ -794,6 +813,20 @@ impl Teacher {
                         // The first face was grown from this normal frame just now.
                         return self.edge_of_faces(t, None);
                     }
+                }
+                // A finger near a surface took the surface nearest its tip over the ray's hit
+                // farther on (`seed::choose`); where that surface is another face than the first
+                // but has no edge with it (parallel, apart), the ray's hit is the other evidence
+                // of the face pointed at. A touch on the first face again is a confirmation to
+                // drop, not to move (tuning seed 77).
+                let other =
+                    ray.is_none() && !matches!(err, crate::edge::EdgeError::SamePlane { .. });
+                if let Some((seed, region)) = other.then(|| self.other_second_face()).flatten() {
+                    let from = self.planes[1].seed;
+                    self.planes[1] = SavedPlane::grown(seed, region, None);
+                    let p = &self.planes[1];
+                    self.sm.event(t, "plane_moved", serde_json::json!({"index": 2, "from_seed": from, "seed": [seed.0, seed.1], "to": "pointing ray", "reason": err.to_string(), "normal": p.normal, "d": p.d}));
+                    return self.edge_of_faces(t, None);
                 }
                 // Keep the first plane: the operator points at the second face again.
                 let p = self.planes.pop();
