@@ -747,8 +747,10 @@ impl Teacher {
         if from != SeedFrom::PointingRay {
             return None;
         }
-        let (w, first) = (self.nf.as_ref()?.k.width as i64, &self.planes[0].region);
-        if first.mask[(seed.1 * w + seed.0) as usize] {
+        let nf = self.nf.as_ref()?;
+        let (w, h) = (nf.k.width as i64, nf.k.height as i64);
+        let inside = (0..w).contains(&seed.0) && (0..h).contains(&seed.1);
+        if !inside || self.planes[0].region.mask[(seed.1 * w + seed.0) as usize] {
             return None;
         }
         let r = self.grow(seed).ok()?;
