@@ -760,6 +760,28 @@ impl Teacher {
             .then_some((seed, r))
     }
 
+    /// Replaces the second face by `face` (its seed and region) because the edge failed with
+    /// `err`, logs `plane_moved` (with `how` it was found), and takes the edge again. The
+    /// first face was grown from this normal frame just now; the moved face has no other
+    /// candidate, so this ends.
+    fn move_second_face(
+        &mut self,
+        t: f64,
+        (seed, region): ((i64, i64), Region),
+        err: &crate::edge::EdgeError,
+        how: serde_json::Value,
+    ) {
+        let from = self.planes[1].seed;
+        self.planes[1] = SavedPlane::grown(seed, region, None);
+        let p = &self.planes[1];
+        let mut detail = serde_json::json!({"index": 2, "from_seed": from, "seed": [seed.0, seed.1], "reason": err.to_string(), "normal": p.normal, "d": p.d});
+        if let (Some(d), serde_json::Value::Object(h)) = (detail.as_object_mut(), how) {
+            d.extend(h);
+        }
+        self.sm.event(t, "plane_moved", detail);
+        self.edge_of_faces(t, None);
+    }
+
     fn make_edge(&mut self, t: f64, ray: Option<([f64; 3], [f64; 3])>) {
         // Both planes from the same, latest normal frame: the first one grown again from its
         // seed (the background has learned more since it was saved).
@@ -808,27 +830,20 @@ impl Teacher {
                 if let Some(ray) = ray {
                     let tried = self.planes[1].region.clone();
                     if let Some((seed, region, deg)) = self.cone_second_face(ray, &[&tried]) {
-                        let from = self.planes[1].seed;
-                        self.planes[1] = SavedPlane::grown(seed, region, None);
-                        let p = &self.planes[1];
-                        self.sm.event(t, "plane_moved", serde_json::json!({"index": 2, "from_seed": from, "seed": [seed.0, seed.1], "ray_deg": deg, "reason": err.to_string(), "normal": p.normal, "d": p.d}));
-                        // The first face was grown from this normal frame just now.
-                        return self.edge_of_faces(t, None);
+                        let how = serde_json::json!({"ray_deg": deg});
+                        return self.move_second_face(t, (seed, region), &err, how);
                     }
                 }
                 // A finger near a surface took the surface nearest its tip over the ray's hit
                 // farther on (`seed::choose`); where that surface is another face than the first
                 // but has no edge with it (parallel, apart), the ray's hit is the other evidence
                 // of the face pointed at. A touch on the first face again is a confirmation to
-                // drop, not to move (tuning seed 77).
-                let other =
-                    ray.is_none() && !matches!(err, crate::edge::EdgeError::SamePlane { .. });
-                if let Some((seed, region)) = other.then(|| self.other_second_face()).flatten() {
-                    let from = self.planes[1].seed;
-                    self.planes[1] = SavedPlane::grown(seed, region, None);
-                    let p = &self.planes[1];
-                    self.sm.event(t, "plane_moved", serde_json::json!({"index": 2, "from_seed": from, "seed": [seed.0, seed.1], "to": "pointing ray", "reason": err.to_string(), "normal": p.normal, "d": p.d}));
-                    return self.edge_of_faces(t, None);
+                // drop, not to move (tuning seed 77). (A second face from the ray has a
+                // fingertip candidate as its other one, which this leaves alone.)
+                let other = !matches!(err, crate::edge::EdgeError::SamePlane { .. });
+                if let Some(face) = other.then(|| self.other_second_face()).flatten() {
+                    let how = serde_json::json!({"to": "pointing ray"});
+                    return self.move_second_face(t, face, &err, how);
                 }
                 // Keep the first plane: the operator points at the second face again.
                 let p = self.planes.pop();
