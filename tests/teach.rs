@@ -77,7 +77,7 @@ fn safety_gate_pauses_within_three_frames_and_resumes_after_the_debounce() {
     assert!(sm.paused);
     run(&mut sm, 1, true, Some(Gesture::Point), 200.0, &mut i);
     assert!(!sm.paused);
-    run(&mut sm, 6, true, Some(Gesture::Point), 200.0, &mut i);
+    run(&mut sm, 12, true, Some(Gesture::Point), 200.0, &mut i);
     let a = run(&mut sm, 6, true, Some(Gesture::Fist), 200.0, &mut i);
     assert!(matches!(a.as_slice(), [Action::SavePlane { .. }]), "{a:?}");
     // Rock undoes.
@@ -107,7 +107,8 @@ fn the_frame_that_publishes_point_gives_the_seed() {
     let debounce = TeachParams::default().debounce;
     run(&mut sm, debounce, true, Some(Gesture::Point), 200.0, &mut i);
     assert_eq!(sm.gesture(), Some(Gesture::Point));
-    // The hand now shows no detection until the fist is published.
+    // The hand now shows no detection until the fist is published (the point published for 8
+    // frames, long enough to confirm: see the next test).
     for _ in 0..3 {
         sm.step(&frame(i, true), None, 512);
         i += 1;
@@ -118,6 +119,34 @@ fn the_frame_that_publishes_point_gives_the_seed() {
         "{a:?}"
     );
     assert!(!sm.events.iter().any(|e| e.kind == "confirm_ignored"));
+}
+
+/// A hand that passes through the pointing pose and closes (tuning seed 296: `point` published
+/// for the debounce's 5 frames as the hand rose, then a fist) confirms nothing: a pointing must
+/// be published for `MIN_POINT_HOLD_MS` before a fist confirms it, and the log says why. The same
+/// pointing held 10 frames longer confirms.
+#[test]
+fn a_pointing_held_under_the_minimum_does_not_confirm() {
+    use pointpath::teach::MIN_POINT_HOLD_MS;
+    let debounce = TeachParams::default().debounce;
+    for (extra, confirms) in [(0, false), (10, true)] {
+        let mut sm = StateMachine::new(TeachParams::default());
+        let mut i = 0;
+        run(&mut sm, 6, true, Some(Gesture::Fist), 200.0, &mut i);
+        run(&mut sm, debounce + extra, true, Some(Gesture::Point), 200.0, &mut i);
+        let a = run(&mut sm, debounce, true, Some(Gesture::Fist), 200.0, &mut i);
+        let ignored = sm.events.iter().find(|e| e.kind == "confirm_ignored");
+        if confirms {
+            assert!(matches!(a.as_slice(), [Action::SavePlane { .. }]), "{a:?}");
+            assert!(ignored.is_none());
+        } else {
+            assert!(a.is_empty(), "{a:?}");
+            let e = ignored.expect("the ignored confirmation is logged");
+            let held = e.detail["held_ms"].as_f64().unwrap();
+            assert!(held < MIN_POINT_HOLD_MS, "{held}");
+            assert!(e.detail["reason"].as_str().unwrap().contains("hold it"));
+        }
+    }
 }
 
 /// A hold of 15 pointing frames whose finger axes scatter by 3° (σ per axis: a median of 3.5°

@@ -289,7 +289,9 @@ pub struct StateMachine {
     jogging: bool,
     /// The pointing (its tips, and when the pause began, ms) that a tracking loss interrupted:
     /// restored if the gate opens again within [`KEEP_POINTING_MS`].
-    kept: Option<(PointingTips, f64)>,
+    kept: Option<(PointingTips, f64, f64)>,
+    /// When the published `point` began (ms), or as restored after a kept pause.
+    point_since: f64,
     pub planes_saved: usize,
     pub events: Vec<Event>,
 }
@@ -314,6 +316,7 @@ impl StateMachine {
             tips: std::collections::VecDeque::new(),
             jogging: false,
             kept: None,
+            point_since: 0.0,
             planes_saved: 0,
             events: Vec::new(),
         }
@@ -407,15 +410,16 @@ impl StateMachine {
                     && self.mode == Mode::TeachPoints
                     && !self.menu_open
                     && !self.tips.is_empty();
-                self.kept =
-                    (tracking_loss && pointing).then(|| (std::mem::take(&mut self.tips), t));
+                let held = t - self.point_since;
+                self.kept = (tracking_loss && pointing)
+                    .then(|| (std::mem::take(&mut self.tips), t, held));
                 self.event(t, "paused", serde_json::json!({ "reason": reason }));
             }
             if !tracking_loss
                 || self
                     .kept
                     .as_ref()
-                    .is_some_and(|(_, t0)| t - t0 > KEEP_POINTING_MS)
+                    .is_some_and(|(_, t0, _)| t - t0 > KEEP_POINTING_MS)
             {
                 self.kept = None;
             }
@@ -434,8 +438,10 @@ impl StateMachine {
             self.paused = false;
             self.pause_reason = None;
             match self.kept.take() {
-                Some((tips, t0)) if t - t0 <= KEEP_POINTING_MS => {
+                Some((tips, t0, held)) if t - t0 <= KEEP_POINTING_MS => {
                     self.tips = tips;
+                    // The pause does not count as holding the point.
+                    self.point_since = t - held;
                     self.last = Some(Gesture::Point);
                     self.deb = Debouncer::holding(self.p.debounce, Gesture::Point);
                     self.event(
@@ -457,6 +463,7 @@ impl StateMachine {
         if g != self.last && g == Some(Gesture::Point) {
             // A new pointing: its tips alone pick the seed, from the frame that publishes it on.
             self.tips.clear();
+            self.point_since = t;
         }
         if let Some(h) = hand {
             if g == Some(Gesture::Point) && h.raw == Some(Gesture::Point) {
@@ -535,7 +542,21 @@ impl StateMachine {
             {
                 let steady = steady_tip(&self.tips);
                 self.tips.clear();
-                if let Some((tip_px, tip_p, ray_from)) = steady {
+                let held = t - self.point_since;
+                if held < MIN_POINT_HOLD_MS {
+                    self.event(
+                        t,
+                        "confirm_ignored",
+                        serde_json::json!({
+                            "reason": format!(
+                                "the pointing was held {held:.0} ms, under the {MIN_POINT_HOLD_MS:.0} ms \
+                                 a confirmation needs (a hand passing through the pointing pose): \
+                                 point again and hold it"
+                            ),
+                            "held_ms": held,
+                        }),
+                    );
+                } else if let Some((tip_px, tip_p, ray_from)) = steady {
                     actions.push(Action::SavePlane {
                         tip_px,
                         tip_p,
@@ -571,6 +592,14 @@ impl StateMachine {
         }
     }
 }
+
+/// The shortest published `point` that a fist confirms, ms: 250 (8 frames at 30 frames/s; the
+/// confirming fist's own debounce takes 5 of them). An operator who points and confirms holds
+/// the point for about a second: the randomized teach-ins hold it for 1.0–1.4 s, and on tuning
+/// seeds 40–96 the points that taught were published for 0.5–2.3 s. A hand passing through the
+/// pointing pose as it rises or turns reads `point` for a few frames and then closes. Tuning seed 296: a 5-frame `point` while the hand rose,
+/// its ray on the bench beside the part, then a fist, and a path 190 mm off was written.
+pub const MIN_POINT_HOLD_MS: f64 = 250.0;
 
 /// A pointing's frames, oldest first: each frame's fingertip pixel, its 3D tip and the ray's
 /// origin behind the tip (metres, camera frame).
