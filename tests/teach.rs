@@ -121,8 +121,8 @@ fn the_frame_that_publishes_point_gives_the_seed() {
     assert!(!sm.events.iter().any(|e| e.kind == "confirm_ignored"));
 }
 
-/// A hand that passes through the pointing pose and closes (tuning seed 296: `point` published
-/// for the debounce's 5 frames as the hand rose, then a fist) confirms nothing: a pointing must
+/// A `point` seen for a few frames and then a fist (tuning seed 296: published for the
+/// debounce's 5 frames as the hand began to close, its ray on the bench) confirms nothing: a pointing must
 /// be published for `MIN_POINT_HOLD_MS` before a fist confirms it, and the log says why. The same
 /// pointing held 10 frames longer confirms.
 #[test]
@@ -133,7 +133,14 @@ fn a_pointing_held_under_the_minimum_does_not_confirm() {
         let mut sm = StateMachine::new(TeachParams::default());
         let mut i = 0;
         run(&mut sm, 6, true, Some(Gesture::Fist), 200.0, &mut i);
-        run(&mut sm, debounce + extra, true, Some(Gesture::Point), 200.0, &mut i);
+        run(
+            &mut sm,
+            debounce + extra,
+            true,
+            Some(Gesture::Point),
+            200.0,
+            &mut i,
+        );
         let a = run(&mut sm, debounce, true, Some(Gesture::Fist), 200.0, &mut i);
         let ignored = sm.events.iter().find(|e| e.kind == "confirm_ignored");
         if confirms {
@@ -191,10 +198,10 @@ fn the_confirmed_ray_is_the_holds_mean_direction_not_one_frames() {
     );
 }
 
-/// A hold of 30 pointing frames, then a closing hand that reads `point` in one frame of every
-/// five (its "tip" 18 cm from the finger: a knuckle or the other arm), 11 times, so that the
-/// fists never run long enough to publish `fist` (tuning seed 91's closing hand read 11 such
-/// points in 29 frames and seeded its second plane on the wall). The seed is the finger's tip: the medoid of
+/// A hold of 30 pointing frames, then a closing hand that reads `point` in every other pair of
+/// frames (its "tip" 18 cm from the finger: a knuckle or the other arm), 12 times, so that the
+/// fists are never 5 of 7 frames and `fist` is not published (tuning seed 91's closing hand
+/// read 11 such points in 29 frames and seeded its second plane on the wall). The seed is the finger's tip: the medoid of
 /// the hold's frames. Where only the last 15 pointing frames were kept, 11 of them were the
 /// false ones and the seed was one of those.
 #[test]
@@ -218,15 +225,17 @@ fn false_points_on_the_closing_hand_do_not_move_the_seed() {
     let debounce = TeachParams::default().debounce;
     let mut false_points = 0;
     let mut closing = 0;
-    while false_points < 11 {
-        // Runs of fists one shorter than the debounce, each broken by one false point.
-        for _ in 0..debounce - 1 {
+    while false_points < 12 {
+        // Two fists, two false points: 4 fists in any 7 frames, one short of the debounce.
+        for _ in 0..2 {
             assert!(push(&mut sm, Gesture::Fist, finger, 0.0).is_empty());
             closing += 1;
         }
-        assert!(push(&mut sm, Gesture::Point, other, 330.0).is_empty());
-        false_points += 1;
-        closing += 1;
+        for _ in 0..2 {
+            assert!(push(&mut sm, Gesture::Point, other, 330.0).is_empty());
+            false_points += 1;
+            closing += 1;
+        }
     }
     assert_eq!(
         sm.gesture(),

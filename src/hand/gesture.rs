@@ -1,5 +1,5 @@
 //! Gestures from finger counts (the paper's §3: fist 0, point 1, pistol 2, rock 3, open 4–6)
-//! and the debouncer that publishes a gesture only after M agreeing frames.
+//! and the debouncer that publishes a gesture after M agreeing frames (a fist: M of the last M + 2).
 
 /// Hand gestures of the paper's §3, by number of extended fingers.
 #[derive(
@@ -77,13 +77,28 @@ pub fn from_count(n: usize) -> Option<Gesture> {
 /// 30 fps; the paper debounces over consecutive frames, §3).
 pub const DEBOUNCE_FRAMES: usize = 5;
 
-/// Publishes a gesture once `m` consecutive frames agree; keeps it (hysteresis) until another
-/// gesture has been seen `m` times in a row. A frame without a detection counts against the
-/// candidate but does not clear the published gesture until `m` such frames.
+/// Frames of other readings a confirming fist's run may hold ([`Debouncer`]): `fist` is
+/// published once it is `m` of the last `m` + 2 frames, every other reading after `m`
+/// consecutive frames. With `m` consecutive frames only, one misread in every five restarted a
+/// fist's count: on randomized teach-ins a confirming fist read `point` in 10 of 40 frames, never
+/// 5 fists in a row, and was never published (tuning seed 264), so the pointing ran on into the
+/// next hold. The fist is what confirms a plane and stops a jog, so it may come a frame early;
+/// a `point` that may (the same slack for every reading) was published on the open hands of an
+/// operator lowering them without a skeleton (the built-in aluminium angle: point, pistol and
+/// point mixed) and saved a third plane. From `m` = 4 on (the default is 5), a hand alternating
+/// between fist and another reading publishes no fist.
+pub const FIST_SLACK_FRAMES: usize = 2;
+
+/// Publishes a reading once `m` consecutive frames agree on it (`fist`: once it is `m` of the
+/// last `m` + [`FIST_SLACK_FRAMES`] frames, the newest among them); keeps it (hysteresis) until
+/// another reading is published. A frame without a detection is a reading of its own (`None`):
+/// it counts against the candidate, and clears the published gesture after `m` such frames.
 #[derive(Clone, Debug)]
 pub struct Debouncer {
     m: usize,
-    candidate: Option<Gesture>,
+    /// The last `m` + [`FIST_SLACK_FRAMES`] readings, newest last.
+    recent: std::collections::VecDeque<Option<Gesture>>,
+    /// How many of the newest readings are the same.
     run: usize,
     published: Option<Gesture>,
 }
@@ -92,7 +107,7 @@ impl Debouncer {
     pub fn new(m: usize) -> Self {
         Debouncer {
             m: m.max(1),
-            candidate: None,
+            recent: std::collections::VecDeque::new(),
             run: 0,
             published: None,
         }
@@ -100,24 +115,37 @@ impl Debouncer {
 
     /// A debouncer that already publishes `g`, as if it had seen `m` frames of it.
     pub fn holding(m: usize, g: Gesture) -> Self {
-        Debouncer {
-            m: m.max(1),
-            candidate: Some(g),
-            run: m.max(1),
-            published: Some(g),
+        let mut d = Debouncer::new(m);
+        for _ in 0..d.m {
+            d.push(Some(g));
+        }
+        d
+    }
+
+    /// How far `g` is toward being published, in frames.
+    fn support(&self, g: Option<Gesture>) -> usize {
+        if g == Some(Gesture::Fist) {
+            self.recent.iter().filter(|&&r| r == g).count()
+        } else if self.recent.back() == Some(&g) {
+            self.run
+        } else {
+            0
         }
     }
 
     /// Feeds one frame's raw gesture (`None`: no hand); returns the published gesture.
     pub fn push(&mut self, raw: Option<Gesture>) -> Option<Gesture> {
-        if raw == self.candidate {
-            self.run += 1;
+        self.run = if self.recent.back() == Some(&raw) {
+            self.run + 1
         } else {
-            self.candidate = raw;
-            self.run = 1;
+            1
+        };
+        if self.recent.len() == self.m + FIST_SLACK_FRAMES {
+            self.recent.pop_front();
         }
-        if self.run >= self.m {
-            self.published = self.candidate;
+        self.recent.push_back(raw);
+        if raw != self.published && self.support(raw) >= self.m {
+            self.published = raw;
         }
         self.published
     }
@@ -127,11 +155,12 @@ impl Debouncer {
         self.published
     }
 
-    /// The gesture on its way to being published and how far it is (0..1), while there is one.
+    /// The gesture on its way to being published and how far it is (0..1), while there is one:
+    /// the newest reading, where it differs from the published one.
     pub fn pending(&self) -> Option<(Gesture, f64)> {
-        match self.candidate {
-            Some(g) if self.candidate != self.published => {
-                Some((g, self.run as f64 / self.m as f64))
+        match self.recent.back().copied().flatten() {
+            Some(g) if Some(g) != self.published => {
+                Some((g, self.support(Some(g)) as f64 / self.m as f64))
             }
             _ => None,
         }
@@ -145,19 +174,45 @@ mod tests {
     #[test]
     fn publishes_after_m_frames_and_holds_through_glitches() {
         let mut d = Debouncer::new(3);
-        let (p, f) = (Some(Gesture::Point), Some(Gesture::Fist));
+        let (p, f, o) = (
+            Some(Gesture::Point),
+            Some(Gesture::Fist),
+            Some(Gesture::Open),
+        );
         assert_eq!(d.push(p), None);
         assert_eq!(d.push(p), None);
         assert_eq!(d.push(p), p);
         assert_eq!(d.push(f), p, "one glitch frame does not switch");
         assert_eq!(d.push(p), p);
         assert_eq!(d.push(f), p);
-        assert_eq!(d.push(f), p);
+        // Fist is now 3 of the last 5 (p p f p f f): published, the glitch inside its run kept.
         assert_eq!(d.push(f), f);
         assert_eq!(d.push(None), f);
         assert_eq!(d.push(None), f);
         assert_eq!(d.push(None), None);
+        // Every other reading needs m in a row: o o p o o p never publishes open.
+        for _ in 0..4 {
+            assert_eq!(d.push(o), None);
+            assert_eq!(d.push(o), None);
+            assert_eq!(d.push(p), None);
+        }
         assert_eq!(from_count(5), Some(Gesture::Open));
         assert_eq!(from_count(7), None);
+    }
+
+    #[test]
+    fn a_fist_alternating_with_a_point_is_not_published() {
+        let mut d = Debouncer::holding(DEBOUNCE_FRAMES, Gesture::Point);
+        let (p, f) = (Some(Gesture::Point), Some(Gesture::Fist));
+        for _ in 0..10 {
+            assert_eq!(d.push(f), p);
+            assert_eq!(d.push(p), p);
+        }
+        // After a steady point, 4 fists, a misread, one more fist: 5 of the last 7.
+        for g in [p, p, p, f, f, f, f] {
+            assert_eq!(d.push(g), p);
+        }
+        assert_eq!(d.push(p), p);
+        assert_eq!(d.push(f), f);
     }
 }

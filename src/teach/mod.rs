@@ -411,8 +411,8 @@ impl StateMachine {
                     && !self.menu_open
                     && !self.tips.is_empty();
                 let held = t - self.point_since;
-                self.kept = (tracking_loss && pointing)
-                    .then(|| (std::mem::take(&mut self.tips), t, held));
+                self.kept =
+                    (tracking_loss && pointing).then(|| (std::mem::take(&mut self.tips), t, held));
                 self.event(t, "paused", serde_json::json!({ "reason": reason }));
             }
             if !tracking_loss
@@ -596,9 +596,13 @@ impl StateMachine {
 /// The shortest published `point` that a fist confirms, ms: 250 (8 frames at 30 frames/s; the
 /// confirming fist's own debounce takes 5 of them). An operator who points and confirms holds
 /// the point for about a second: the randomized teach-ins hold it for 1.0–1.4 s, and on tuning
-/// seeds 40–96 the points that taught were published for 0.5–2.3 s. A hand passing through the
-/// pointing pose as it rises or turns reads `point` for a few frames and then closes. Tuning seed 296: a 5-frame `point` while the hand rose,
-/// its ray on the bench beside the part, then a fist, and a path 190 mm off was written.
+/// seeds 40–96 the points that taught were published for 0.5–2.3 s. A few frames of `point`
+/// and then a fist is no such hold: a hand passing through the pointing pose, or a pointing
+/// whose finger was seen only as the hand closed. Tuning seed 296: the first hold read `fist`
+/// (the hand at the top edge of the image, its palm circle found toward the wrist and the tip
+/// beyond the arm circle) until, as the hand began to close,
+/// `point` for 5 frames with its ray on the bench beside the part; the fist confirmed that, and
+/// a path 190 mm off was written.
 pub const MIN_POINT_HOLD_MS: f64 = 250.0;
 
 /// A pointing's frames, oldest first: each frame's fingertip pixel, its 3D tip and the ray's
