@@ -287,8 +287,9 @@ pub struct StateMachine {
     /// was published, newest last, at most [`TIP_HISTORY`].
     tips: PointingTips,
     jogging: bool,
-    /// The pointing (its tips, and when the pause began, ms) that a tracking loss interrupted:
-    /// restored if the gate opens again within [`KEEP_POINTING_MS`].
+    /// The pointing (its tips, when the pause began and how long `point` had been published,
+    /// ms) that a tracking loss interrupted: restored if the gate opens again within
+    /// [`KEEP_POINTING_MS`].
     kept: Option<(PointingTips, f64, f64)>,
     /// When the published `point` began (ms), or as restored after a kept pause.
     point_since: f64,
@@ -550,8 +551,7 @@ impl StateMachine {
                         serde_json::json!({
                             "reason": format!(
                                 "the pointing was held {held:.0} ms, under the {MIN_POINT_HOLD_MS:.0} ms \
-                                 a confirmation needs (a hand passing through the pointing pose): \
-                                 point again and hold it"
+                                 a confirmation needs: point again and hold it"
                             ),
                             "held_ms": held,
                         }),
@@ -596,11 +596,11 @@ impl StateMachine {
 /// The shortest published `point` that a fist confirms, ms: 250 (8 frames at 30 frames/s; the
 /// confirming fist's own debounce takes 5 of them). An operator who points and confirms holds
 /// the point for about a second: the randomized teach-ins hold it for 1.0–1.4 s, and on tuning
-/// seeds 40–96 the points that taught were published for 0.5–2.3 s. A few frames of `point`
-/// and then a fist is no such hold: a hand passing through the pointing pose, or a pointing
-/// whose finger was seen only as the hand closed. Tuning seed 296: the first hold read `fist`
-/// (the hand at the top edge of the image, its palm circle found toward the wrist and the tip
-/// beyond the arm circle) until, as the hand began to close,
+/// seeds 40–96 the confirmed points were published for 0.5–2.3 s but for one of 167 ms (seed
+/// 40). A few frames of `point` and then a fist is no such hold: a hand passing through the
+/// pointing pose, or a pointing whose finger was seen only as the hand closed. Tuning seed 296:
+/// the first hold read `fist` (the hand at the top edge of the image, its palm circle found
+/// toward the wrist and the tip beyond the arm circle) until, as the hand began to close,
 /// `point` for 5 frames with its ray on the bench beside the part; the fist confirmed that, and
 /// a path 190 mm off was written.
 pub const MIN_POINT_HOLD_MS: f64 = 250.0;
