@@ -106,6 +106,9 @@ impl Default for TeachOptions {
     }
 }
 
+/// A candidate second face: its seed, its region and its edge with the first face.
+type Face = ((i64, i64), Region, EdgeResult);
+
 /// A saved plane with its seed.
 #[derive(Clone, Debug, Serialize)]
 pub struct SavedPlane {
@@ -605,7 +608,9 @@ impl Teacher {
                         let cone = (self.planes.len() == 1)
                             .then(|| self.cone_second_face((tip_p, ray_dir.into()), &[]))
                             .flatten();
-                        if let Some((s2, r, deg)) = cone {
+                        // Its edge is taken again by make_edge, with the first face regrown
+                        // from this normal frame.
+                        if let Some(((s2, r, _), deg)) = cone {
                             let plane = r.plane;
                             self.planes.push(SavedPlane::grown(s2, r, None));
                             self.sm.planes_saved = self.planes.len();
@@ -694,13 +699,13 @@ impl Teacher {
     /// The second face from the seed pixels that rays within [`RAY_CONE_DEG`] of a pointing's
     /// `ray` (its tip and unit direction) meet, nearest the axis first, off the first face and
     /// the regions already `tried`: the first whose region has an edge with the first face
-    /// (apart from it, not parallel, sharing a boundary), with its seed and the ray's angle
-    /// from the axis, degrees. At most [`CONE_GROWS`] seeds are grown.
+    /// (apart from it, not parallel, sharing a boundary), with its seed, that edge and the
+    /// ray's angle from the axis, degrees. At most [`CONE_GROWS`] seeds are grown.
     fn cone_second_face(
         &mut self,
         ray: ([f64; 3], [f64; 3]),
         tried: &[&Region],
-    ) -> Option<((i64, i64), Region, f64)> {
+    ) -> Option<(Face, f64)> {
         let nf = self.nf.as_ref()?;
         let trunk = self.trunk;
         let hits = super::seed::cone_hits(nf, ray.0, ray.1, trunk.as_ref(), RAY_CONE_DEG);
@@ -731,8 +736,8 @@ impl Teacher {
             attempts += 1;
             let Ok(r) = self.grow(seed) else { continue };
             let nf = self.nf.as_ref()?;
-            if find_edge(nf, &self.planes[0].region, &r, &self.o.edge).is_ok() {
-                return Some((seed, r, deg));
+            if let Ok(e) = find_edge(nf, &self.planes[0].region, &r, &self.o.edge) {
+                return Some(((seed, r, e), deg));
             }
             grown.push(r);
         }
@@ -741,8 +746,8 @@ impl Teacher {
 
     /// The second face from its pointing's other candidate, the pointing ray's hit
     /// ([`SavedPlane::alt`]), when the face the finger was nearest has no edge with the first:
-    /// its seed and region, when that region has an edge with the first face.
-    fn other_second_face(&mut self) -> Option<((i64, i64), Region)> {
+    /// its seed, region and edge, when that region has an edge with the first face.
+    fn other_second_face(&mut self) -> Option<Face> {
         let (seed, from) = self.planes.get(1)?.alt?;
         if from != SeedFrom::PointingRay {
             return None;
@@ -755,19 +760,17 @@ impl Teacher {
         }
         let r = self.grow(seed).ok()?;
         let nf = self.nf.as_ref()?;
-        find_edge(nf, &self.planes[0].region, &r, &self.o.edge)
-            .is_ok()
-            .then_some((seed, r))
+        let e = find_edge(nf, &self.planes[0].region, &r, &self.o.edge).ok()?;
+        Some((seed, r, e))
     }
 
-    /// Replaces the second face by `face` (its seed and region) because the edge failed with
-    /// `err`, logs `plane_moved` (with `how` it was found), and takes the edge again. The
-    /// first face was grown from this normal frame just now; the moved face has no other
-    /// candidate, so this ends.
+    /// Replaces the second face by `face` (its seed, region and its edge with the first face,
+    /// both from this normal frame) because the edge failed with `err`, logs `plane_moved`
+    /// (with `how` it was found), and takes that edge.
     fn move_second_face(
         &mut self,
         t: f64,
-        (seed, region): ((i64, i64), Region),
+        (seed, region, edge): Face,
         err: &crate::edge::EdgeError,
         how: serde_json::Value,
     ) {
@@ -779,7 +782,7 @@ impl Teacher {
             d.extend(h);
         }
         self.sm.event(t, "plane_moved", detail);
-        self.edge_of_faces(t, None);
+        self.take_edge(t, Ok(edge), None);
     }
 
     fn make_edge(&mut self, t: f64, ray: Option<([f64; 3], [f64; 3])>) {
@@ -797,12 +800,24 @@ impl Teacher {
     /// `ray`'s cone when one is given, else the second face dropped.
     fn edge_of_faces(&mut self, t: f64, ray: Option<([f64; 3], [f64; 3])>) {
         let Some(nf) = self.nf.as_ref() else { return };
-        match find_edge(
+        let found = find_edge(
             nf,
             &self.planes[0].region,
             &self.planes[1].region,
             &self.o.edge,
-        ) {
+        );
+        self.take_edge(t, found, ray);
+    }
+
+    /// The two faces' edge as [`Teacher::edge_of_faces`] found it (`found`): its path and
+    /// events; where there is none, the second face moved or dropped.
+    fn take_edge(
+        &mut self,
+        t: f64,
+        found: Result<EdgeResult, crate::edge::EdgeError>,
+        ray: Option<([f64; 3], [f64; 3])>,
+    ) {
+        match found {
             Ok(e) => {
                 let s = *e.segment(Method::Accurate);
                 let n = [e.planes[0].plane.normal, e.planes[1].plane.normal];
@@ -829,9 +844,9 @@ impl Teacher {
                 // uncertainty.
                 if let Some(ray) = ray {
                     let tried = self.planes[1].region.clone();
-                    if let Some((seed, region, deg)) = self.cone_second_face(ray, &[&tried]) {
+                    if let Some((face, deg)) = self.cone_second_face(ray, &[&tried]) {
                         let how = serde_json::json!({"ray_deg": deg});
-                        return self.move_second_face(t, (seed, region), &err, how);
+                        return self.move_second_face(t, face, &err, how);
                     }
                 }
                 // A finger near a surface took the surface nearest its tip over the ray's hit
