@@ -674,6 +674,79 @@ pub(super) fn tip_3d(
 mod tests {
     use super::*;
 
+    /// Reaching tips of a palm disc at 1 m (radius 10 px at (48, 48)) with a strip running off
+    /// it along +x to column `end`, coming toward the camera from 0.96 m at column 58 to `near`
+    /// m at `end`.
+    fn reaching_strip(end: usize, near: f64) -> Vec<Tip> {
+        let k = Intrinsics::centred(96, 96, 365.456);
+        let (w, h) = (96usize, 96usize);
+        let mut depth = vec![0u16; w * h];
+        let mut mask = vec![false; w * h];
+        for y in 0..h {
+            for x in 0..w {
+                let i = y * w + x;
+                if (x as f64 - 48.0).hypot(y as f64 - 48.0) <= 10.0 {
+                    depth[i] = 1000;
+                    mask[i] = true;
+                } else if (58..=end).contains(&x) && (47..=49).contains(&y) {
+                    let f = (x - 58) as f64 / (end - 58) as f64;
+                    depth[i] = ((0.96 + (near - 0.96) * f) * 1000.0).round() as u16;
+                    mask[i] = true;
+                }
+            }
+        }
+        let frame = Frame {
+            index: 0,
+            t_ms: 0.0,
+            width: w as u32,
+            height: h as u32,
+            depth,
+            bodies: Vec::new(),
+        };
+        let roi = Roi { x0: 0, y0: 0, w, h };
+        let sh = Shape {
+            roi: &roi,
+            mask: &mask,
+            contour: Vec::new(),
+            cut: None,
+        };
+        let pc = Circle {
+            cx: 48.0,
+            cy: 48.0,
+            r: 10.0,
+        };
+        let palm = k.deproject(48.0, 48.0, 1.0);
+        let p = HandParams::default();
+        reaching_tips(
+            &frame,
+            &k,
+            &p,
+            &sh,
+            palm,
+            1.0,
+            (&pc, [1.0, 0.0]),
+            (None, None),
+        )
+    }
+
+    #[test]
+    fn a_reaching_group_beyond_the_hands_extent_is_no_finger() {
+        // A finger 10–11 cm from the palm centre, 8 cm nearer than the palm.
+        let finger = reaching_strip(76, 0.92);
+        assert_eq!(finger.len(), 1, "{finger:?}");
+        let reach = dist3(
+            finger[0].p,
+            Intrinsics::centred(96, 96, 365.456).deproject(48.0, 48.0, 1.0),
+        );
+        assert!(
+            reach > MIN_REACH_M && reach < AWAY_EXTENT_M,
+            "reach {reach}"
+        );
+        // The same strip going on to 22 cm from the palm centre (a bench's patch beside the hand).
+        let patch = reaching_strip(90, 0.80);
+        assert!(patch.is_empty(), "{patch:?}");
+    }
+
     #[test]
     fn merged_rois_cover_each_index_once() {
         let runs = merge_rois(&[5, 8, 40], 3, 50);
@@ -823,7 +896,11 @@ fn unit3(v: [f64; 3]) -> Option<[f64; 3]> {
 /// the arm's joint than the palm centre (not the wrist, foreshortened toward the camera);
 /// each 8-connected group of at least two such pixels that stays inside the ROI is a finger, its
 /// tip the pixel farthest from the palm (a group reaching the ROI's border is the forearm or the
-/// body leaving the hand's square, not a finger ending in it).
+/// body leaving the hand's square, not a finger ending in it; a group reaching farther than
+/// [`AWAY_EXTENT_M`] from the palm centre, the hand's extent with the palm's error, is a surface
+/// the mask took in beside the hand, not a finger: at randomized seeds 30120 and 230 such groups
+/// on the bench beside a fist ended 20–24 cm from the palm; on tuning seeds 40–239 the limit
+/// turned one failure into a success and lost none overall, 161 to 162 of 200).
 #[allow(clippy::too_many_arguments)]
 fn reaching_tips(
     frame: &Frame,
@@ -897,7 +974,7 @@ fn reaching_tips(
                 }
             }
         }
-        if n >= 2 && !border {
+        if n >= 2 && !border && far[best] <= AWAY_EXTENT_M {
             let (x, y) = (best % roi.w, best / roi.w);
             let d = frame.depth[(roi.y0 + y) * w + roi.x0 + x] as f64 / 1000.0;
             let (u, v) = ((roi.x0 + x) as f64, (roi.y0 + y) as f64);
