@@ -676,8 +676,8 @@ mod tests {
 
     /// Reaching tips of a palm disc at 1 m (radius 10 px at (48, 48)) with a strip running off
     /// it along +x to column `end`, coming toward the camera from 0.96 m at column 58 to `near`
-    /// m at `end`.
-    fn reaching_strip(end: usize, near: f64) -> Vec<Tip> {
+    /// m at `end`; with the palm centre's 3D point.
+    fn reaching_strip(end: usize, near: f64) -> (Vec<Tip>, [f64; 3]) {
         let k = Intrinsics::centred(96, 96, 365.456);
         let (w, h) = (96usize, 96usize);
         let mut depth = vec![0u16; w * h];
@@ -717,7 +717,7 @@ mod tests {
         };
         let palm = k.deproject(48.0, 48.0, 1.0);
         let p = HandParams::default();
-        reaching_tips(
+        let tips = reaching_tips(
             &frame,
             &k,
             &p,
@@ -726,24 +726,22 @@ mod tests {
             1.0,
             (&pc, [1.0, 0.0]),
             (None, None),
-        )
+        );
+        (tips, palm)
     }
 
     #[test]
     fn a_reaching_group_beyond_the_hands_extent_is_no_finger() {
         // A finger 10–11 cm from the palm centre, 8 cm nearer than the palm.
-        let finger = reaching_strip(76, 0.92);
+        let (finger, palm) = reaching_strip(76, 0.92);
         assert_eq!(finger.len(), 1, "{finger:?}");
-        let reach = dist3(
-            finger[0].p,
-            Intrinsics::centred(96, 96, 365.456).deproject(48.0, 48.0, 1.0),
-        );
+        let reach = dist3(finger[0].p, palm);
         assert!(
             reach > MIN_REACH_M && reach < AWAY_EXTENT_M,
             "reach {reach}"
         );
         // The same strip going on to 22 cm from the palm centre (a bench's patch beside the hand).
-        let patch = reaching_strip(90, 0.80);
+        let (patch, _) = reaching_strip(90, 0.80);
         assert!(patch.is_empty(), "{patch:?}");
     }
 
