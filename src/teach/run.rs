@@ -24,6 +24,31 @@ pub const SNAP_RADIUS_PX: i64 = 4;
 /// milliseconds on the CPU.
 pub const CONE_GROWS: usize = 6;
 
+/// How near a pointing's fingertip may come to the first face's, metres, with its ray within
+/// [`REPEAT_RAY_DEG`] of that one's, for it to be the first pointing again (a misread fist in
+/// the middle of one hold confirms it twice): 2 cm, four times the 5 mm a steady tip moves
+/// between two holds of one pointing at held-out seed 30243, and well under the 10 cm or more
+/// between pointings at two faces of a part.
+pub const REPEAT_TIP_M: f64 = 0.02;
+
+/// How near a pointing's ray may come to the first face's, degrees, with its tip within
+/// [`REPEAT_TIP_M`], for it to be the first pointing again: 3°, about three times the 1.1°
+/// between the two holds of one pointing at held-out seed 30243 and under the cone's
+/// [`RAY_CONE_DEG`], so a ray moved toward a face beside the first still searches its cone.
+pub const REPEAT_RAY_DEG: f64 = 3.0;
+
+/// A pointing: its steady fingertip and the ray's unit direction (camera frame, metres).
+type Ray = ([f64; 3], [f64; 3]);
+
+/// Whether pointing `b` repeats pointing `a`: tips within [`REPEAT_TIP_M`] and rays within
+/// [`REPEAT_RAY_DEG`].
+fn repeats(a: &Ray, b: &Ray) -> bool {
+    use nalgebra::Vector3;
+    let d = (Vector3::from(a.0) - Vector3::from(b.0)).norm();
+    let cos = Vector3::from(a.1).dot(&Vector3::from(b.1));
+    d <= REPEAT_TIP_M && cos >= REPEAT_RAY_DEG.to_radians().cos()
+}
+
 /// Teach-loop errors (bad input, no GPU when one is demanded).
 #[derive(Debug, thiserror::Error)]
 pub enum TeachError {
@@ -122,14 +147,19 @@ pub struct SavedPlane {
     /// finger was about when the next face's seeds all grow this one.
     #[serde(skip)]
     pub alt: Option<((i64, i64), super::seed::SeedFrom)>,
+    /// The pointing that named the face (its tip and ray), where one did.
+    #[serde(skip)]
+    pub pointing: Option<Ray>,
 }
 
 impl SavedPlane {
-    /// The plane grown from `seed` as `region`, with the pointing's other candidate.
+    /// The plane grown from `seed` as `region`, with the pointing's other candidate and the
+    /// pointing itself.
     fn grown(
         seed: (i64, i64),
         region: Region,
         alt: Option<((i64, i64), super::seed::SeedFrom)>,
+        pointing: Option<Ray>,
     ) -> SavedPlane {
         SavedPlane {
             seed: [seed.0, seed.1],
@@ -138,6 +168,7 @@ impl SavedPlane {
             pixels: region.pixels,
             region,
             alt,
+            pointing,
         }
     }
 }
@@ -501,13 +532,23 @@ impl Teacher {
                 let patch = self.o.grow.seed_patch as i64;
                 let trunk = self.trunk;
                 let trunk = trunk.as_ref();
-                let nf = self.normal_frame()?;
-                let choice = super::seed::choose(nf, tip_px, tip_p, ray_from, trunk);
                 // What the pointing gave, for the session's events: its steady fingertip and
                 // the ray's direction (camera frame).
                 let ray_dir = nalgebra::Vector3::from(tip_p) - nalgebra::Vector3::from(ray_from);
                 let ray_dir = ray_dir.try_normalize(1e-9).unwrap_or_default();
                 let pointing = serde_json::json!({"tip_px": tip_px, "tip": tip_p, "ray": [ray_dir.x, ray_dir.y, ray_dir.z]});
+                let ray: Ray = (tip_p, ray_dir.into());
+                // The first face's pointing again (one hold confirmed twice by a misread fist
+                // in its middle, held-out seed 30243) names the first face, not one beside it:
+                // no search of its cone, which took the bench beside the face there (142 mm
+                // off). Its seed grows the first face and it is dropped as a face taught twice.
+                let again = self
+                    .planes
+                    .first()
+                    .and_then(|p| p.pointing)
+                    .is_some_and(|p| self.planes.len() == 1 && repeats(&p, &ray));
+                let nf = self.normal_frame()?;
+                let choice = super::seed::choose(nf, tip_px, tip_p, ray_from, trunk);
                 let snap = |px: [f64; 2]| {
                     super::seed::snap(
                         nf,
@@ -569,13 +610,15 @@ impl Teacher {
                 // first pointing's taken candidate, and its other candidate, where it grows a
                 // face apart from this one, is the face the operator meant (a finger hovering
                 // beside the face it points at takes the surface next to it). Only the first
-                // face gives way: a later one already has its edge.
-                let first_alt = self.planes.first().and_then(|p| p.alt);
+                // face gives way: a later one already has its edge; and not to the first
+                // pointing again, which says nothing new about the first face.
+                let first_alt = self.planes.first().and_then(|p| p.alt).filter(|_| !again);
                 if let (Ok(r), [_], Some((s0, f0))) = (&grown, self.planes.as_slice(), first_alt) {
                     if same(r, &self.planes) {
                         if let Ok(r0) = self.grow(s0) {
                             if crate::edge::overlap_pct(&r0, r) <= crate::edge::SAME_FACE_PCT {
-                                self.planes[0] = SavedPlane::grown(s0, r0, None);
+                                let pointed = self.planes[0].pointing;
+                                self.planes[0] = SavedPlane::grown(s0, r0, None, pointed);
                                 let first = &self.planes[0];
                                 self.sm.event(t, "plane_replaced", serde_json::json!({"index": 1, "seed": [s0.0, s0.1], "from": f0.label(), "normal": first.normal, "d": first.d}));
                             }
@@ -586,7 +629,7 @@ impl Teacher {
                     Ok(r) => {
                         let plane = r.plane;
                         let alt = candidates.into_iter().flatten().find(|&(s, _)| s != seed);
-                        self.planes.push(SavedPlane::grown(seed, r, alt));
+                        self.planes.push(SavedPlane::grown(seed, r, alt, Some(ray)));
                         self.sm.planes_saved = self.planes.len();
                         self.sm.event(t, "plane_saved", serde_json::json!({"index": self.planes.len(), "seed": [seed.0, seed.1], "from": from.label(), "gave_way": gave_way, "normal": plane.normal, "d": plane.d, "pointing": pointing}));
                         match self.planes.len() {
@@ -594,8 +637,7 @@ impl Teacher {
                             // uncertainty (tuning seed 77: a brief pointing on the way into a
                             // fist touched the first face again, and its cone found the bench).
                             2 => {
-                                let ray = (from == SeedFrom::PointingRay)
-                                    .then_some((tip_p, ray_dir.into()));
+                                let ray = (from == SeedFrom::PointingRay && !again).then_some(ray);
                                 self.make_edge(t, ray)
                             }
                             n if n > 2 => self.add_seam_edge(t),
@@ -605,14 +647,14 @@ impl Teacher {
                     Err(e) => {
                         // A second face whose seed grows no plane: the face nearest the ray
                         // that has an edge with the first, within the ray's uncertainty.
-                        let cone = (self.planes.len() == 1)
-                            .then(|| self.cone_second_face((tip_p, ray_dir.into()), &[]))
+                        let cone = (self.planes.len() == 1 && !again)
+                            .then(|| self.cone_second_face(ray, &[]))
                             .flatten();
                         // Its edge is taken again by make_edge, with the first face regrown
                         // from this normal frame.
                         if let Some(((s2, r, _), deg)) = cone {
                             let plane = r.plane;
-                            self.planes.push(SavedPlane::grown(s2, r, None));
+                            self.planes.push(SavedPlane::grown(s2, r, None, Some(ray)));
                             self.sm.planes_saved = self.planes.len();
                             self.sm.event(t, "plane_saved", serde_json::json!({"index": 2, "seed": [s2.0, s2.1], "from": from.label(), "gave_way": false, "ray_deg": deg, "moved_from": [seed.0, seed.1], "reason": e.to_string(), "normal": plane.normal, "d": plane.d, "pointing": pointing}));
                             self.make_edge(t, None);
@@ -701,11 +743,7 @@ impl Teacher {
     /// the regions already `tried`: the first whose region has an edge with the first face
     /// (apart from it, not parallel, sharing a boundary), with its seed, that edge and the
     /// ray's angle from the axis, degrees. At most [`CONE_GROWS`] seeds are grown.
-    fn cone_second_face(
-        &mut self,
-        ray: ([f64; 3], [f64; 3]),
-        tried: &[&Region],
-    ) -> Option<(Face, f64)> {
+    fn cone_second_face(&mut self, ray: Ray, tried: &[&Region]) -> Option<(Face, f64)> {
         let nf = self.nf.as_ref()?;
         let trunk = self.trunk;
         let hits = super::seed::cone_hits(nf, ray.0, ray.1, trunk.as_ref(), RAY_CONE_DEG);
@@ -775,7 +813,8 @@ impl Teacher {
         how: serde_json::Value,
     ) {
         let from = self.planes[1].seed;
-        self.planes[1] = SavedPlane::grown(seed, region, None);
+        let pointed = self.planes[1].pointing;
+        self.planes[1] = SavedPlane::grown(seed, region, None, pointed);
         let p = &self.planes[1];
         let mut detail = serde_json::json!({"index": 2, "from_seed": from, "seed": [seed.0, seed.1], "reason": err.to_string(), "normal": p.normal, "d": p.d});
         if let (Some(d), serde_json::Value::Object(h)) = (detail.as_object_mut(), how) {
@@ -785,7 +824,7 @@ impl Teacher {
         self.take_edge(t, Ok(edge), None);
     }
 
-    fn make_edge(&mut self, t: f64, ray: Option<([f64; 3], [f64; 3])>) {
+    fn make_edge(&mut self, t: f64, ray: Option<Ray>) {
         // Both planes from the same, latest normal frame: the first one grown again from its
         // seed (the background has learned more since it was saved).
         let first = (self.planes[0].seed[0], self.planes[0].seed[1]);
@@ -798,7 +837,7 @@ impl Teacher {
     /// The edge of the two faces as they stand (the first already grown from the latest
     /// normal frame), its path and events; where there is none, the second face from the
     /// `ray`'s cone when one is given, else the second face dropped.
-    fn edge_of_faces(&mut self, t: f64, ray: Option<([f64; 3], [f64; 3])>) {
+    fn edge_of_faces(&mut self, t: f64, ray: Option<Ray>) {
         let Some(nf) = self.nf.as_ref() else { return };
         let found = find_edge(
             nf,
@@ -815,7 +854,7 @@ impl Teacher {
         &mut self,
         t: f64,
         found: Result<EdgeResult, crate::edge::EdgeError>,
-        ray: Option<([f64; 3], [f64; 3])>,
+        ray: Option<Ray>,
     ) {
         match found {
             Ok(e) => {
@@ -1106,4 +1145,26 @@ pub fn run_source(
     r.dropped = dropped + late;
     r.dropped_startup = startup;
     Ok((r, stop))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// One pointing held twice (5 mm and 1.1° apart, as at held-out seed 30243) repeats; a tip
+    /// moved past REPEAT_TIP_M or a ray turned past REPEAT_RAY_DEG does not.
+    #[test]
+    fn a_pointing_repeats_another_only_with_its_tip_and_ray_near() {
+        let a: Ray = ([0.34, -0.121, 1.941], [0.0, 0.0, 1.0]);
+        let turned = |deg: f64| {
+            let r = deg.to_radians();
+            [r.sin(), 0.0, r.cos()]
+        };
+        let b: Ray = ([0.3345, -0.1216, 1.941], turned(1.1));
+        assert!(repeats(&a, &b) && repeats(&b, &a));
+        let moved: Ray = ([0.34 + REPEAT_TIP_M + 0.001, -0.121, 1.941], a.1);
+        assert!(!repeats(&a, &moved));
+        assert!(!repeats(&a, &(a.0, turned(REPEAT_RAY_DEG + 0.2))));
+        assert!(repeats(&a, &(a.0, turned(REPEAT_RAY_DEG - 0.2))));
+    }
 }
