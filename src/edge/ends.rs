@@ -115,31 +115,22 @@ pub fn silhouette_extension(
             return None;
         }
     }
-    // Background: the first valid sample 3–6 px out that lies well behind the line (the
-    // nearest: the surface behind a part often recedes, and the straddling pixels blend with
-    // the background next to them, not with a median farther out).
-    let bgs: Vec<f64> = (6..=12)
-        .map(|k| sample(k as f64 * 0.5))
-        .filter(|&(z, zl)| z > zl + 0.05)
-        .map(|(z, _)| z)
-        .collect();
-    let valid_beyond = (6..=12).filter(|&k| sample(k as f64 * 0.5).0 > 0.0).count();
-    if bgs.is_empty() {
-        // Nothing measured beyond: the surface ends against no data (range limit, dropouts).
-        return (valid_beyond == 0).then_some(0.5 * m_per_px);
-    }
-    // A surface measured 3–6 px out within 5 cm of the line's depth is no background: the
-    // surface goes on beyond the end (a bench receding behind a part in a structured-light
-    // sensor's depth steps, which the ramp test above takes for jumps), and what lies between
-    // is that surface, not a blend (held-out seed 30283: 1.5 px added, 12 mm over).
-    let surface_beyond = (6..=12).any(|k| {
-        let (z, zl) = sample(k as f64 * 0.5);
-        z > 0.0 && z <= zl + 0.05
-    });
-    if surface_beyond {
+    // The samples 3–6 px out, read once. Any measured there within 5 cm of the line's depth
+    // (or in front of it) is no background: the surface goes on beyond the end (a bench
+    // receding behind a part in a structured-light sensor's depth steps, which the ramp test
+    // above takes for jumps), and what lies between is that surface, not a blend (held-out
+    // seed 30283: 1.5 px added, 12 mm over).
+    let out: Vec<(f64, f64)> = (6..=12).map(|k| sample(k as f64 * 0.5)).collect();
+    if out.iter().any(|&(z, zl)| z > 0.0 && z <= zl + 0.05) {
         return None;
     }
-    let zb = bgs[0];
+    // Background: the first measured sample there, all well behind the line now (the nearest:
+    // the surface behind a part often recedes, and the straddling pixels blend with the
+    // background next to them, not with a median farther out).
+    let Some(&(zb, _)) = out.iter().find(|&&(z, _)| z > 0.0) else {
+        // Nothing measured beyond: the surface ends against no data (range limit, dropouts).
+        return Some(0.5 * m_per_px);
+    };
     // Coverage of the next pixels (their centres ½, 1½, 2½ px out), summed until one is
     // background. A dropped pixel counts half where the one before it was all the face's, and
     // ends the reading: a pixel measured beyond a gap is not the face's coverage (a flying

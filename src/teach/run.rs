@@ -542,11 +542,8 @@ impl Teacher {
                 // in its middle, held-out seed 30243) names the first face, not one beside it:
                 // no search of its cone, which took the bench beside the face there (142 mm
                 // off). Its seed grows the first face and it is dropped as a face taught twice.
-                let again = self
-                    .planes
-                    .first()
-                    .and_then(|p| p.pointing)
-                    .is_some_and(|p| self.planes.len() == 1 && repeats(&p, &ray));
+                let again = matches!(self.planes.as_slice(),
+                    [first] if first.pointing.is_some_and(|p| repeats(&p, &ray)));
                 let nf = self.normal_frame()?;
                 let choice = super::seed::choose(nf, tip_px, tip_p, ray_from, trunk);
                 let snap = |px: [f64; 2]| {
