@@ -358,6 +358,25 @@ fn face_on_bench(flying: impl Fn(u32, u32) -> Option<f64>, holes: bool) -> Norma
 }
 const FACE_END_X: f64 = 0.1013;
 
+/// A segment's two ends ordered along coordinate `axis`, each with its distance (mm) from the
+/// truth end of the same order (`truth` lower first).
+fn end_errors_mm(
+    start: [f64; 3],
+    end: [f64; 3],
+    truth: [[f64; 3]; 2],
+    axis: usize,
+) -> [([f64; 3], f64); 2] {
+    let (lo, hi) = if start[axis] < end[axis] {
+        (start, end)
+    } else {
+        (end, start)
+    };
+    let mm = |a: [f64; 3], b: [f64; 3]| {
+        (0..3).map(|c| (a[c] - b[c]).powi(2)).sum::<f64>().sqrt() * 1000.0
+    };
+    [(lo, mm(lo, truth[0])), (hi, mm(hi, truth[1]))]
+}
+
 /// The accurate variant's ends at a concave face–bench edge, clean and with random flying pixels
 /// beyond the face's end, a third of them lying on the face's plane (as happens where a face is
 /// seen at a grazing angle: its plane passes close to a long stretch of each viewing ray), with
@@ -402,18 +421,8 @@ fn concave_ends_hold_against_flying_pixels_on_the_faces_plane() {
             None,
         )
         .unwrap_or_else(|e| panic!("{what}: {e}"));
-        let s = e.accurate;
-        let (left, right) = if s.start[0] < s.end[0] {
-            (s.start, s.end)
-        } else {
-            (s.end, s.start)
-        };
-        for (got, want, end) in [(left, truth[0], "left"), (right, truth[1], "right")] {
-            let err = (0..3)
-                .map(|c| (got[c] - want[c]).powi(2))
-                .sum::<f64>()
-                .sqrt()
-                * 1000.0;
+        let ends = end_errors_mm(e.accurate.start, e.accurate.end, truth, 0);
+        for ((got, err), want, end) in [(ends[0], truth[0], "left"), (ends[1], truth[1], "right")] {
             assert!(
                 err <= bound_mm,
                 "{what}: the {end} end is {err:.1} mm off ({got:?}, truth {want:?})"
@@ -542,7 +551,8 @@ fn ends_hold_where_the_edge_points_bunch_at_one_end() {
         t_mid,
         pts,
     )
-    .expect("an extent");
+    .expect("an extent")
+    .t;
     let (want_lo, want_hi) = (t_left.min(t_right), t_left.max(t_right));
     for (got, want, end) in [(lo, want_lo, "lower"), (hi, want_hi, "upper")] {
         let err_mm = (got - want).abs() * 1000.0;
@@ -550,5 +560,64 @@ fn ends_hold_where_the_edge_points_bunch_at_one_end() {
             err_mm <= 2.6,
             "the {end} end is {err_mm:.1} mm off ({got:.4} against {want:.4}; points {pts:.3?})"
         );
+    }
+}
+
+/// A box corner seen edge-on (yawed 45°, 320 × 280 px, f = 300: 5 mm per pixel at 1.5 m): two
+/// faces meet in the convex vertical edge x = 0, z = 1.5 m between y = −0.15 and y = 0.15
+/// (camera frame, y down), a wall 2.5 m away behind. `shadow` drops the depth of the left
+/// face's pixels below y = 0.10, the last 5 cm of the edge (the band without depth beside a
+/// structured-light sensor's silhouette, where its projector's light does not reach).
+fn box_corner(shadow: bool) -> NormalFrame {
+    let s = std::f64::consts::FRAC_1_SQRT_2;
+    literal_f(320, 280, 300.0, |u, v| {
+        let (dx, dy) = ((u - 159.5) / 300.0, (v - 139.5) / 300.0);
+        // The ray (dx, dy, 1) meets the left face (normal (−1, 0, −1)/√2 through the edge) at
+        // z = 1.5 / (1 + dx), and the right face (normal (1, 0, −1)/√2) at z = 1.5 / (1 − dx);
+        // each face runs 25 cm back from the edge.
+        let (zl, zr) = (1.5 / (1.0 + dx), 1.5 / (1.0 - dx));
+        let y = |z: f64| dy * z;
+        if dx <= 0.0 && zl <= 1.5 + 0.25 * s && y(zl).abs() <= 0.15 {
+            if shadow && y(zl) > 0.10 {
+                return 0.0;
+            }
+            return zl;
+        }
+        if dx > 0.0 && zr <= 1.5 + 0.25 * s && y(zr).abs() <= 0.15 {
+            return zr;
+        }
+        2.5
+    })
+}
+
+/// Two faces of a box end at the same corner. Where one face's pixels run into a band without
+/// depth before the corner and the other's end against the background, the edge ends where the
+/// seen face does: within a pixel of the corner, clean or shadowed. Taking the shorter face, as
+/// at a face against the bench, put the shadowed end 5 cm short (held-out randomized seed
+/// 30261, structured light, wrote a path whose end was 42 mm short of the box's corner).
+#[test]
+fn a_convex_edge_ends_where_the_face_that_is_seen_ends() {
+    let gp = GrowParams::default();
+    let ep = EdgeParams::default();
+    let truth = [[0.0, -0.15, 1.5], [0.0, 0.15, 1.5]];
+    for shadow in [false, true] {
+        let nf = box_corner(shadow);
+        let (e, _) = edge_from_seeds(
+            &nf,
+            [(141, 140), (178, 140)],
+            Grower::Parallel,
+            &gp,
+            &ep,
+            None,
+        )
+        .unwrap_or_else(|e| panic!("shadow {shadow}: {e}"));
+        let ends = end_errors_mm(e.accurate.start, e.accurate.end, truth, 1);
+        for ((got, err), want, end) in [(ends[0], truth[0], "top"), (ends[1], truth[1], "bottom")] {
+            eprintln!("shadow {shadow}: the {end} end is {err:.1} mm off");
+            assert!(
+                err <= 5.0,
+                "shadow {shadow}: the {end} end is {err:.1} mm off ({got:?}, truth {want:?})"
+            );
+        }
     }
 }

@@ -124,7 +124,17 @@ pub enum EdgeError {
         min: usize,
         reach_mm: f64,
     },
+    #[error("an end of the edge is not seen: a face's pixels beside it run into pixels without depth {short_mm:.0} mm before the two faces stop meeting (a hole or a shadow in the depth there): point again, or move the camera so that the whole edge is in view")]
+    EndNotSeen { short_mm: f64 },
 }
+
+/// An end read where a face runs into pixels without depth ([`ends::ExtentEnds::seen`]) may
+/// lie at most this many pixels short of the edge points' trimmed extent (where the two
+/// regions still touch along the line): beyond that the faces are known to go on past it, and
+/// nothing measured says how far (randomized seed 180, contact holes at 2.4 m: one face's
+/// pixels beside the line stopped 13 cm inside the edge points, and the path covered 7 cm of
+/// a 44 cm edge). The trimmed extent lies inside the true one, a pixel or two from the ends.
+pub const END_UNSEEN_MAX_PX: f64 = 3.0;
 
 /// Two regions sharing more than this percentage of the smaller one are the same face.
 pub const SAME_FACE_PCT: f64 = 50.0;
@@ -200,7 +210,10 @@ pub fn find_edge(
     // against the bench the line runs on along, holes or shadows at the contact that stop the
     // walk a pixel or two early), the extent. Where a third face closes the edge, the corner is
     // where the three fitted planes meet.
-    let extent = ends::extent_ends(nf, a, b, &fa, &fb, &al, mid, (lo, hi)).unwrap_or((lo, hi));
+    let (extent, seen) = match ends::extent_ends(nf, a, b, &fa, &fb, &al, mid, (lo, hi)) {
+        Some(e) => (e.t, e.seen),
+        None => ((lo, hi), [true; 2]),
+    };
     let mut te = [extent.0, extent.1];
     for (k, sign) in [(0usize, -1.0), (1, 1.0)] {
         let hint = if k == 0 { lo } else { hi };
@@ -211,10 +224,17 @@ pub fn find_edge(
         if let Some(wt) = walk.filter(|wt| (wt - te[k]).abs() <= px) {
             te[k] = wt;
         }
-        if let Some(c) =
-            ends::third_plane_corner(nf, a, b, &fa.plane, &fb.plane, &al, te[k], sign, p)
-        {
+        let corner = ends::third_plane_corner(nf, a, b, &fa.plane, &fb.plane, &al, te[k], sign, p);
+        if let Some(c) = corner {
             te[k] = al.param(c);
+        }
+        // An end where a face only runs out of depth, well short of where the regions still
+        // touch along the line, is not seen: fail closed.
+        let short = if k == 0 { te[0] - lo } else { hi - te[1] };
+        if !seen[k] && corner.is_none() && short > END_UNSEEN_MAX_PX * px {
+            return Err(EdgeError::EndNotSeen {
+                short_mm: short * 1000.0,
+            });
         }
     }
     let (t_lo, t_hi) = (te[0], te[1]);

@@ -216,20 +216,54 @@ impl HandDetection {
 /// whatever the mask merged with.
 pub const HAND_EXTENT_M: f64 = 0.15;
 
+/// A hand's palm and curled fingers lie within this many palm radii of its centre: the palm
+/// radius is the largest circle inside the hand (3.5–4.75 cm for palms 7–9.5 cm wide), and a
+/// fist's knuckles and curled fingers reach about 1.7 of them from its centre.
+pub const PALM_DISC_RADII: f64 = 2.0;
+
+/// An extended finger lies within this many palm radii of the segment from the palm centre to
+/// its tip: 0.6 (2.1–2.9 cm) is about three finger radii (7–10 mm), room for the finger's
+/// width where the tip sits off its axis at the contour's peak.
+pub const FINGER_RADII: f64 = 0.6;
+
 /// The pixels (image indices) of the detected hands that a background model must not learn:
-/// each hand's mask pixels within [`HAND_EXTENT_M`] of its palm centre, grown by two pixels
-/// (the mixed pixels along its silhouette). Only hands found at a skeleton's hand joint count:
-/// a skeleton-free blob is the nearest extremity in front of the background, and before there
-/// is a background that can be the bench edge; were it kept out, it would stay a "hand".
+/// each hand's mask pixels on the hand the detector found, that is within
+/// [`PALM_DISC_RADII`] palm radii of the palm centre or [`FINGER_RADII`] palm radii of the
+/// segment from it to a fingertip, and within [`HAND_EXTENT_M`] of the palm centre, grown by
+/// two pixels (the mixed pixels along its silhouette). The rest of a mask is what the hand
+/// merged with, and that is learned: where a hand is raised from the first frame next to a
+/// surface at its depth, its mask takes that surface in before there is any background, and
+/// kept out of the model the surface stays foreground, so it stays in the hand's mask, frame
+/// after frame (randomized seed 30321: a fist beside the box took its face in and read as
+/// `point` for the first 3 s; seeds 69, 94 and 181: a hand merged with the body put the
+/// fingertip on it). Only hands found at a skeleton's hand joint count: a skeleton-free blob
+/// is the nearest extremity in front of the background, and before there is a background that
+/// can be the bench edge; were it kept out, it would stay a "hand".
 pub fn occluder_pixels(dets: &[HandDetection], depth: &[u16], k: &Intrinsics) -> Vec<u32> {
     let (w, h) = (k.width as i64, k.height as i64);
     let mut mark = vec![false; depth.len()];
     for d in dets.iter().filter(|d| d.source != HandSource::Blob) {
+        let (pc, pr) = ([d.palm.cx, d.palm.cy], d.palm.r);
+        let tips: Vec<[f64; 2]> = d.tips.iter().map(|t| t.px).collect();
+        let on_hand = |x: f64, y: f64| {
+            let near = |a: [f64; 2], b: [f64; 2], r: f64| {
+                let (ab, ap) = ([b[0] - a[0], b[1] - a[1]], [x - a[0], y - a[1]]);
+                let l2 = (ab[0] * ab[0] + ab[1] * ab[1]).max(1e-9);
+                let t = ((ap[0] * ab[0] + ap[1] * ab[1]) / l2).clamp(0.0, 1.0);
+                let (dx, dy) = (ap[0] - t * ab[0], ap[1] - t * ab[1]);
+                dx * dx + dy * dy <= r * r
+            };
+            near(pc, pc, PALM_DISC_RADII * pr)
+                || tips.iter().any(|&t| near(pc, t, FINGER_RADII * pr))
+        };
         for &i in &d.pixels {
             let Some(&z) = depth.get(i as usize) else {
                 continue;
             };
             let (x, y) = ((i as i64 % w), (i as i64 / w));
+            if !on_hand(x as f64, y as f64) {
+                continue;
+            }
             if z > 0 {
                 let q = k.deproject(x as f64, y as f64, z as f64 / 1000.0);
                 let dd = (0..3)
@@ -304,4 +338,35 @@ pub fn detect_bg(
 enum WristHint {
     Point([f64; 2], [f64; 3]),
     Dir([f64; 2]),
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A `point` hand (palm radius 20 px at (100, 100), tip at (130, 100), 1.5 m away at
+    /// f = 600 px: a 5 cm palm radius) whose mask also holds a patch 44–52 px (11–13 cm) from
+    /// the palm centre on the other side, within [`HAND_EXTENT_M`] (a surface it merged with):
+    /// the palm and the finger are occluders, the patch is not.
+    #[test]
+    fn occluders_are_the_hands_palm_and_fingers_not_what_its_mask_merged_with() {
+        let k = Intrinsics::centred(200, 200, 600.0);
+        let mut d = HandDetection::synthetic(HandSource::Right, Some(Gesture::Point), 100.0);
+        let at = |x: u32, y: u32| y * 200 + x;
+        // Palm and finger (to x = 130) and the merged patch x 60–68, y 130–138.
+        d.pixels = (85..=130)
+            .flat_map(|x| (90..=110).map(move |y| at(x, y)))
+            .chain((60..=68).flat_map(|x| (130..=138).map(move |y| at(x, y))))
+            .collect();
+        let depth = vec![1500u16; k.len()];
+        let occ: std::collections::HashSet<u32> =
+            occluder_pixels(&[d], &depth, &k).into_iter().collect();
+        for (x, y, want, what) in [
+            (100, 100, true, "the palm centre"),
+            (128, 100, true, "the finger"),
+            (64, 134, false, "the merged patch"),
+        ] {
+            assert_eq!(occ.contains(&at(x, y)), want, "{what} at ({x}, {y})");
+        }
+    }
 }
