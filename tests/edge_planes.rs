@@ -541,7 +541,7 @@ fn ends_hold_where_the_edge_points_bunch_at_one_end() {
         (a.min(b), a.max(b))
     };
     let t_mid = t_right + dir * 0.005;
-    let (lo, hi) = pointpath::edge::ends::extent_ends(
+    let [lo, hi] = pointpath::edge::ends::extent_ends(
         &nf,
         &ra,
         &rb,

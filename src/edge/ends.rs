@@ -510,10 +510,10 @@ pub fn extent_ends(
         }
     };
     Some(ExtentEnds {
-        t: (
+        t: [
             lo - extend(lo, -1.0, &lo_faces),
             hi + extend(hi, 1.0, &hi_faces),
-        ),
+        ],
         seen: [lo_seen, hi_seen],
     })
 }
@@ -522,7 +522,7 @@ pub fn extent_ends(
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ExtentEnds {
     /// The lower and the upper end's parameter along the line.
-    pub t: (f64, f64),
+    pub t: [f64; 2],
     /// Whether measured pixels end a face there ([`FaceEnd::closed`]), for the lower and the
     /// upper end: else the face taken there runs into pixels without depth, and only its last
     /// pixel says where the edge ends.

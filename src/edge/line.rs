@@ -108,3 +108,15 @@ pub(crate) fn ordered(k: &Intrinsics, line: Line, t0: f64, t1: f64) -> Segment {
         end,
     }
 }
+
+/// Distance from `p` to the segment `a–b`.
+pub fn to_segment(p: [f64; 3], a: [f64; 3], b: [f64; 3]) -> f64 {
+    let (p, a, b) = (v(p), v(a), v(b));
+    let ab = b - a;
+    let t = if ab.norm_squared() > 0.0 {
+        ((p - a).dot(&ab) / ab.norm_squared()).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    (p - (a + ab * t)).norm()
+}

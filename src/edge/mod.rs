@@ -210,11 +210,12 @@ pub fn find_edge(
     // against the bench the line runs on along, holes or shadows at the contact that stop the
     // walk a pixel or two early), the extent. Where a third face closes the edge, the corner is
     // where the three fitted planes meet.
-    let (extent, seen) = match ends::extent_ends(nf, a, b, &fa, &fb, &al, mid, (lo, hi)) {
-        Some(e) => (e.t, e.seen),
-        None => ((lo, hi), [true; 2]),
-    };
-    let mut te = [extent.0, extent.1];
+    let (extent, seen): ([f64; 2], [bool; 2]) =
+        match ends::extent_ends(nf, a, b, &fa, &fb, &al, mid, (lo, hi)) {
+            Some(e) => (e.t, e.seen),
+            None => ([lo, hi], [true; 2]),
+        };
+    let mut te = extent;
     for (k, sign) in [(0usize, -1.0), (1, 1.0)] {
         let hint = if k == 0 { lo } else { hi };
         let walk = ends::support_end(nf, &al, mid, sign, hint).map(|t| {

@@ -245,16 +245,15 @@ pub fn occluder_pixels(dets: &[HandDetection], depth: &[u16], k: &Intrinsics) ->
     for d in dets.iter().filter(|d| d.source != HandSource::Blob) {
         let (pc, pr) = ([d.palm.cx, d.palm.cy], d.palm.r);
         let tips: Vec<[f64; 2]> = d.tips.iter().map(|t| t.px).collect();
+        // Image points as points of the plane z = 0, for the segment distance.
         let on_hand = |x: f64, y: f64| {
-            let near = |a: [f64; 2], b: [f64; 2], r: f64| {
-                let (ab, ap) = ([b[0] - a[0], b[1] - a[1]], [x - a[0], y - a[1]]);
-                let l2 = (ab[0] * ab[0] + ab[1] * ab[1]).max(1e-9);
-                let t = ((ap[0] * ab[0] + ap[1] * ab[1]) / l2).clamp(0.0, 1.0);
-                let (dx, dy) = (ap[0] - t * ab[0], ap[1] - t * ab[1]);
-                dx * dx + dy * dy <= r * r
-            };
-            near(pc, pc, PALM_DISC_RADII * pr)
-                || tips.iter().any(|&t| near(pc, t, FINGER_RADII * pr))
+            let q = [x, y, 0.0];
+            let c = [pc[0], pc[1], 0.0];
+            let dc = (x - pc[0]).hypot(y - pc[1]);
+            dc <= PALM_DISC_RADII * pr
+                || tips.iter().any(|t| {
+                    crate::edge::line::to_segment(q, c, [t[0], t[1], 0.0]) <= FINGER_RADII * pr
+                })
         };
         for &i in &d.pixels {
             let Some(&z) = depth.get(i as usize) else {

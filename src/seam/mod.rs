@@ -448,18 +448,6 @@ impl Seam {
     }
 }
 
-/// Distance from `p` to the segment `a–b`.
-fn to_segment(p: [f64; 3], a: [f64; 3], b: [f64; 3]) -> f64 {
-    let (p, a, b) = (v(p), v(a), v(b));
-    let ab = b - a;
-    let t = if ab.norm_squared() > 0.0 {
-        ((p - a).dot(&ab) / ab.norm_squared()).clamp(0.0, 1.0)
-    } else {
-        0.0
-    };
-    (p - (a + ab * t)).norm()
-}
-
 /// The Hausdorff distance between two polylines (metres): the largest distance from a point of
 /// either to the other, with each sampled every millimetre.
 pub fn hausdorff(a: &[[f64; 3]], b: &[[f64; 3]]) -> f64 {
@@ -472,7 +460,7 @@ pub fn hausdorff(a: &[[f64; 3]], b: &[[f64; 3]]) -> f64 {
                 let p = arr(v(w[0]) + (v(w[1]) - v(w[0])) * t);
                 let d = y
                     .windows(2)
-                    .map(|q| to_segment(p, q[0], q[1]))
+                    .map(|q| crate::edge::line::to_segment(p, q[0], q[1]))
                     .fold(f64::INFINITY, f64::min);
                 worst = worst.max(d);
             }
