@@ -481,6 +481,17 @@ fn a_hand_raised_from_the_first_frame_is_not_merged_with_what_it_is_beside() {
     teaches(69, "contact_holes", "hover");
 }
 
+// Held-out seed 30430 (structured light, hover) wrote a path 209 mm off: the hand joint missed
+// the raised fist by 9 cm and landed on the workpiece's top, 22 cm in front of the joint's
+// depth; the band about that surface made it a hand whose corner read `point`, its own occluder
+// kept it out of the background, and the fist that followed confirmed it as the first face. A
+// palm further in depth from the joint than its jitter allows is not the hand now
+// (`hand::PALM_DEPTH_OF_JOINT_M`).
+#[test]
+fn a_surface_at_the_hand_joints_pixel_is_not_a_hand() {
+    teaches(30430, "structured_light", "hover");
+}
+
 // Randomized seed 180 (contact holes, 2.1–2.5 m, the operator behind the table): one face's
 // pixels beside the line ran into the holes 13 cm before the two regions stopped touching
 // along it, and the path covered 7 cm of the 44 cm edge, one corner 367 mm off. An end that

@@ -337,3 +337,51 @@ fn the_palm_radius_in_pixels_runs_short_by_what_the_arm_circle_adds_back() {
         "PALM_R_SHORT_PX {k} against {mean:.2}"
     );
 }
+
+/// The skeleton's hand joint is measured on the hand: a palm whose depth lies further from the
+/// joint's than the joint's jitter allows (3σ and the hand's thickness,
+/// `hand::PALM_DEPTH_OF_JOINT_M`; more for an inferred joint) is a surface the band took at
+/// the joint's pixel, not the hand (held-out seed 30430: a workpiece's top beside a fist the
+/// joint missed by 9 cm read `point` and was confirmed as the first face). The gestures scene's
+/// fist at 0.8 m, with its joint moved along its line of sight (same pixel) to lie `dz` behind
+/// the palm.
+#[test]
+fn a_palm_far_from_the_joints_depth_is_not_the_hand() {
+    use pointpath::hand::{PALM_DEPTH_OF_INFERRED_JOINT_M, PALM_DEPTH_OF_JOINT_M};
+    let mut s = Scene::builtin("gestures").unwrap();
+    let k = s.intrinsics;
+    let p = HandParams::default();
+    let rf = s.render((30.0 * 0.65) as usize);
+    let right = rf.truth.hands.iter().find(|h| h.side == "right").unwrap();
+    assert_eq!(right.gesture, "fist");
+    let palm = right.palm;
+    let found = |dz: f64, state: TrackingState| {
+        let mut f = rf.frame.clone();
+        let at = (palm[2] + dz) / palm[2];
+        let b = f.bodies.first_mut().unwrap();
+        b.joints.insert(
+            "HandRight".into(),
+            Joint {
+                p: [palm[0] * at, palm[1] * at, palm[2] * at],
+                state,
+            },
+        );
+        detect(&f, &k, &p)
+            .iter()
+            .find(|d| d.source == HandSource::Right)
+            .map(|d| d.palm_p[2])
+    };
+    let z = found(0.02, TrackingState::Tracked).expect("the fist with its joint on it");
+    assert!((z - palm[2]).abs() < 0.03, "palm depth {z} vs {}", palm[2]);
+    // Past the tracked joint's limit, within the inferred one's.
+    let dz = (PALM_DEPTH_OF_JOINT_M + PALM_DEPTH_OF_INFERRED_JOINT_M) / 2.0;
+    assert_eq!(
+        found(dz, TrackingState::Tracked),
+        None,
+        "{dz} m behind, tracked"
+    );
+    assert!(
+        found(dz, TrackingState::Inferred).is_some(),
+        "{dz} m behind, inferred"
+    );
+}

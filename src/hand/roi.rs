@@ -78,7 +78,7 @@ pub(super) fn detect_at_joint(
             fg(i, d) && d as f64 / 1000.0 > zh + back
         })
         .collect();
-    analyse(
+    let d = analyse(
         frame,
         k,
         p,
@@ -87,8 +87,31 @@ pub(super) fn detect_at_joint(
         (mask, Some(&cut)),
         wrist,
         Some((hp, PALM_NEAR_JOINT_M * k.fx / zh)),
-    )
+    )?;
+    // The joint is measured on the hand's depth: a palm far in front of or behind it is a
+    // surface the band took at the joint's pixel (a workpiece's face beside a fist the joint
+    // missed by 9 cm, held-out seed 30430), not the hand.
+    let inferred = b
+        .tracked(hand)
+        .is_some_and(|j| j.state == TrackingState::Inferred);
+    let limit = if inferred {
+        PALM_DEPTH_OF_INFERRED_JOINT_M
+    } else {
+        PALM_DEPTH_OF_JOINT_M
+    };
+    ((d.palm_p[2] - hz).abs() <= limit).then_some(d)
 }
+
+/// The farthest the palm centre's depth lies from a tracked hand joint's, metres: 3σ of the
+/// joint's jitter (σ up to 4 cm per axis for a Kinect v2 hand joint, the randomized scenes'
+/// range, `scene::random`) and the 3 cm the hand's front surface lies before the joint. On
+/// tuning seeds 40–59 the palm of 2 of 7432 detections within 8 cm of the true palm lay
+/// further (the farthest 19 cm), and 73 of 166 detections over 12 cm from it.
+pub const PALM_DEPTH_OF_JOINT_M: f64 = 0.15;
+
+/// As [`PALM_DEPTH_OF_JOINT_M`] for an inferred joint, the tracker's guess, centimetres
+/// further off (4 cm more σ: 3·5.7 + 3 cm).
+pub const PALM_DEPTH_OF_INFERRED_JOINT_M: f64 = 0.20;
 
 /// The palm's centre lies within this distance of the skeleton's hand joint, metres (the
 /// joint jitters by 1–4 cm and sits between the palm centre and the knuckles).
