@@ -399,14 +399,17 @@ fn a_touch_on_the_first_face_again_is_dropped_not_moved_in_the_cone() {
 }
 
 // Held-out seed 30243 (hover, contact holes; found in the range 30200-30299, README): the first
-// pointing's hold reads `fist` for a moment in its middle, so the one pointing confirms twice,
+// pointing's hold read `fist` for a moment in its middle, so the one pointing confirmed twice,
 // its tip 5 mm and its ray 1.1° apart. The second confirmation grew the first face again, and
 // the search of its ray's cone took the bench beside the face: a path 142 mm off. A pointing
 // that repeats the first (tips within REPEAT_TIP_M, rays within REPEAT_RAY_DEG) names the
-// first face again, so it is dropped, and the real second pointing teaches.
+// first face again, so it is dropped (the rule's unit test, `teach::run`, holds it to those
+// limits; seed 77 above drops a repeat end to end). Since e508e54 (a palm far from its hand
+// joint's depth is not the hand) that momentary `fist` is no longer read and the pointing
+// confirms once; either way the teach-in must succeed with no face moved into a cone.
 #[test]
-fn the_first_pointing_confirmed_twice_is_dropped_not_moved_in_the_cone() {
-    let c = drops_the_first_face_taught_again(30243);
+fn the_first_pointing_confirmed_twice_is_not_moved_in_the_cone() {
+    let (c, _) = teaches_without_a_cone_move(30243);
     let e = c.errors_mm.unwrap();
     assert!(e.iter().all(|e| *e < SUCCESS_MM), "corners {e:?} mm");
 }
@@ -415,12 +418,7 @@ fn the_first_pointing_confirmed_twice_is_dropped_not_moved_in_the_cone() {
 /// is dropped ("same plane"), that no face moves into a ray's cone (`plane_moved`), and that
 /// the teach-in succeeds; returns its case.
 fn drops_the_first_face_taught_again(seed: u64) -> pointpath::eval::teach::Case {
-    let (c, r) = pointpath::eval::teach::run_one_with_result(seed, None).unwrap();
-    assert!(
-        r.events.iter().all(|e| e.kind != "plane_moved"),
-        "{:?}",
-        r.events
-    );
+    let (c, r) = teaches_without_a_cone_move(seed);
     let dropped = r.events.iter().any(|e| {
         e.kind == "error"
             && e.detail["message"]
@@ -432,8 +430,25 @@ fn drops_the_first_face_taught_again(seed: u64) -> pointpath::eval::teach::Case 
         "the first face taught again was not dropped: {:?}",
         r.events
     );
-    assert_eq!(c.outcome, Outcome::Success, "{:?}", c.detail);
     c
+}
+
+/// Teaches randomized `seed`: checks that no face moves into a ray's cone (`plane_moved`) and
+/// that the teach-in succeeds; returns its case and the teach loop's result.
+fn teaches_without_a_cone_move(
+    seed: u64,
+) -> (
+    pointpath::eval::teach::Case,
+    pointpath::teach::run::TeachResult,
+) {
+    let (c, r) = pointpath::eval::teach::run_one_with_result(seed, None).unwrap();
+    assert!(
+        r.events.iter().all(|e| e.kind != "plane_moved"),
+        "{:?}",
+        r.events
+    );
+    assert_eq!(c.outcome, Outcome::Success, "{:?}", c.detail);
+    (c, r)
 }
 
 // The far ends of edges 2.2–2.4 m away, where one pixel is 9–10 mm along the line, ran past
