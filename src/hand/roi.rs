@@ -3,14 +3,16 @@
 
 use super::fingertips::analyse;
 use super::{in_front, HandDetection, HandParams, HandSource, Roi, WristHint};
-use crate::frame::{Body, Frame, Intrinsics, TrackingState};
+use crate::frame::{Body, Frame, Intrinsics, Joint, TrackingState};
 
-pub(super) fn joint_px(b: &Body, name: &str, k: &Intrinsics) -> Option<([f64; 2], f64)> {
-    let j = b.tracked(name)?;
-    if j.state == TrackingState::NotTracked || !(j.p[2] > 0.1) {
-        return None;
-    }
-    Some((k.project(j.p)?, j.p[2]))
+/// A joint the tracker placed (tracked or inferred, in front of the camera) and its pixel.
+pub(super) fn joint_px<'a>(
+    b: &'a Body,
+    name: &str,
+    k: &Intrinsics,
+) -> Option<([f64; 2], &'a Joint)> {
+    let j = b.tracked(name).filter(|j| j.p[2] > 0.1)?;
+    Some((k.project(j.p)?, j))
 }
 
 /// `arm`: the joints that give the direction toward the hand, in order of preference. The paper
@@ -27,15 +29,16 @@ pub(super) fn detect_at_joint(
     arm: [&str; 2],
     bg: Option<&crate::background::Background>,
 ) -> Option<HandDetection> {
-    let (hp, hz) = joint_px(b, hand, k)?;
+    let (hp, joint) = joint_px(b, hand, k)?;
+    let hz = joint.p[2];
     let (w, h) = (k.width as i64, k.height as i64);
     let (hu, hv) = (hp[0].round() as i64, hp[1].round() as i64);
     if hu < 0 || hv < 0 || hu >= w || hv >= h {
         return None;
     }
     let wrist = arm.iter().find_map(|j| {
-        let (px, _) = joint_px(b, j, k)?;
-        Some(WristHint::Point(px, b.tracked(j)?.p))
+        let (px, j) = joint_px(b, j, k)?;
+        Some(WristHint::Point(px, j.p))
     });
     // The hand's depth: the nearest surface around the joint (the joint jitters by centimetres,
     // and the hand is in front of what it points at).
@@ -91,10 +94,7 @@ pub(super) fn detect_at_joint(
     // The joint is measured on the hand's depth: a palm far in front of or behind it is a
     // surface the band took at the joint's pixel (a workpiece's face beside a fist the joint
     // missed by 9 cm, held-out seed 30430), not the hand.
-    let inferred = b
-        .tracked(hand)
-        .is_some_and(|j| j.state == TrackingState::Inferred);
-    let limit = if inferred {
+    let limit = if joint.state == TrackingState::Inferred {
         PALM_DEPTH_OF_INFERRED_JOINT_M
     } else {
         PALM_DEPTH_OF_JOINT_M
