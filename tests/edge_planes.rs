@@ -621,3 +621,114 @@ fn a_convex_edge_ends_where_the_face_that_is_seen_ends() {
         }
     }
 }
+
+/// A bench 0.5 m below the camera (to 2.5 m away) with a strip on it: `Some(step)` raises the
+/// strip (|x| ≤ 0.2 m, 1.36–1.52 m away) `step` metres above the bench, like the flange of an
+/// angle profile lying on it. Depth noise of a fixed hash of the pixel, uniform ±1.7 mm.
+fn bench_with_strip(step: f64) -> (NormalFrame, usize) {
+    let (w, h, f) = (320u32, 280u32, 300.0);
+    let (cx, cy) = ((w as f64 - 1.0) / 2.0, (h as f64 - 1.0) / 2.0);
+    let noise = |u: f64, v: f64| {
+        let n = ((u as u64).wrapping_mul(73_856_093) ^ (v as u64).wrapping_mul(19_349_663)) % 1000;
+        (n as f64 / 1000.0 - 0.5) * 0.0034
+    };
+    let on_strip = |x: f64, z: f64| x.abs() <= 0.2 && (1.36..=1.52).contains(&z);
+    let nf = literal_f(w, h, f, |u, v| {
+        let (dx, dy) = ((u - cx) / f, (v - cy) / f);
+        if dy <= 0.0 {
+            return 0.0;
+        }
+        let mut z = 0.5 / dy;
+        let zs = (0.5 - step) / dy;
+        if on_strip(dx * zs, zs) {
+            z = zs;
+        }
+        if z > 2.5 {
+            return 0.0;
+        }
+        z + noise(u, v)
+    });
+    let strip = (0..nf.k.len())
+        .filter(|&i| {
+            let q = nf.vertices[i];
+            q[3] > 0.0 && on_strip(q[0] as f64, q[2] as f64) && (q[1] as f64) < 0.5 - step / 2.0
+        })
+        .count();
+    (nf, strip)
+}
+
+/// A wall 1.5 m away facing the camera (|x| ≤ 0.4 m, |y| ≤ 0.3 m). `bowed` false: it ends at its
+/// foot as at an inside crease and bends away from the camera toward it by up to 6 mm, decaying
+/// over 3 cm (the multipath a time-of-flight camera measures near a crease, too far away).
+/// `bowed` true: it bows away from the camera by up to 8 mm at its corners (a paraboloid, as a
+/// real Kinect's depth bows a table toward the image's corners, only more).
+fn bent_wall(bowed: bool) -> NormalFrame {
+    let (w, h, f) = (320u32, 280u32, 300.0);
+    let (cx, cy) = ((w as f64 - 1.0) / 2.0, (h as f64 - 1.0) / 2.0);
+    literal_f(w, h, f, |u, v| {
+        let (x, y) = ((u - cx) / f * 1.5, (v - cy) / f * 1.5);
+        if x.abs() > 0.4 || y.abs() > 0.3 {
+            return 0.0;
+        }
+        if bowed {
+            1.5 + 0.004 * ((x / 0.4).powi(2) + (y / 0.3).powi(2))
+        } else {
+            1.5 + 0.006 * (-(0.3 - y) / 0.03).exp()
+        }
+    })
+}
+
+/// A 4 mm flange on the bench is a face of its own: the grower's 8 mm distance test takes the
+/// bench in with it, and their fit was the bench's (randomized teach-ins at an angle profile's
+/// inside corner wrote the crease 4 mm off, into the flange). Grown from the flange, the region
+/// is the flange and its plane the flange's; grown from the bench, the bench keeps its region
+/// whole; a wall bent by multipath near the seed, or bowed as a real sensor bows a table, is one
+/// surface, not two, and stays whole.
+#[test]
+fn a_flange_on_the_bench_is_its_own_plane() {
+    let gp = GrowParams::default();
+    let (nf, strip) = bench_with_strip(0.004);
+    let (bent, bowed) = (bent_wall(false), bent_wall(true));
+    let all = |nf: &NormalFrame| (0..nf.k.len()).filter(|&i| nf.vertices[i][3] > 0.0).count();
+    // Flange centre (x 0, z 1.44 m) and a bench pixel 30 rows nearer the horizon; on the bent
+    // wall, a pixel 7 mm above its foot, 4.7 mm behind it; on the bowed one, a pixel 5 cm from
+    // a corner, 6.5 mm behind the wall's centre.
+    let (flange, bench) = ((160i64, 243i64), (160i64, 210i64));
+    assert!(strip > 300, "the strip has {strip} pixels");
+    for grower in [Grower::Parallel, Grower::Sequential] {
+        let grow = |nf: &NormalFrame, s| {
+            pointpath::plane::grow_with_retry(nf, s, grower, &gp, 1.0, None)
+                .unwrap_or_else(|e| panic!("{grower:?} from {s:?}: {e}"))
+        };
+        let r = grow(&nf, flange);
+        let fp = pointpath::plane::fit::fit(&nf, &r.mask, 0, 3)
+            .unwrap()
+            .plane;
+        let on = fp.dist([0.0, 0.496, 1.44]) * 1000.0;
+        assert!(
+            r.pixels as f64 <= 1.3 * strip as f64 && r.pixels as f64 >= 0.7 * strip as f64,
+            "{grower:?}: the flange's region has {} pixels, the flange {strip}",
+            r.pixels
+        );
+        assert!(
+            on.abs() < 1.0,
+            "{grower:?}: the flange's plane is {on:.2} mm off it"
+        );
+        let r = grow(&nf, bench);
+        assert!(
+            r.pixels as f64 >= 0.95 * (all(&nf) - strip) as f64,
+            "{grower:?}: the bench's region has {} of its {} pixels",
+            r.pixels,
+            all(&nf) - strip
+        );
+        for (wall, seed, what) in [(&bent, (160, 199), "bent"), (&bowed, (230, 195), "bowed")] {
+            let r = grow(wall, seed);
+            assert!(
+                r.pixels as f64 >= 0.95 * all(wall) as f64,
+                "{grower:?}: the {what} wall was cut to {} of its {} pixels",
+                r.pixels,
+                all(wall)
+            );
+        }
+    }
+}

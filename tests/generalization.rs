@@ -528,3 +528,44 @@ fn an_edge_whose_end_runs_into_missing_depth_writes_no_path() {
         c.detail
     );
 }
+
+// An angle profile's inside corner: its 4 mm flange lies on the bench, and the grower's 8 mm
+// distance test took the bench in with the flange, whose fit was then the bench's: the taught
+// crease lay 4 mm from the true one, into the flange (tuning seeds 60, 109, 113, 148, 183 and
+// 226: 3.7–4.4 mm at both ends). The region is cut to the layer that holds the seed
+// (`plane::layers`), and the crease lies on both faces: within 1.5 mm of the true line at both
+// ends here (before: 4.4 / 4.2 and 4.0 / 4.1 mm), about the plane fits' own error on a few
+// hundred flange pixels 2 m away.
+#[test]
+fn an_angle_profiles_flange_is_not_the_bench_it_lies_on() {
+    for (seed, want) in [
+        (148u64, ("structured_light", "hover")),
+        (60, ("footprint", "hover")),
+    ] {
+        let (c, r) = pointpath::eval::teach::run_one_with_result(seed, None).unwrap();
+        assert_eq!(
+            (c.sensor, c.style),
+            want,
+            "seed {seed} draws another scene now"
+        );
+        assert_eq!(c.outcome, Outcome::Success, "seed {seed}: {:?}", c.detail);
+        let rs = pointpath::scene::random::generate(seed);
+        let scene =
+            pointpath::scene::Scene::from_config(rs.cfg, std::path::Path::new("random")).unwrap();
+        let t = scene.truth_header();
+        let (a, b) = (
+            nalgebra::Vector3::from(t.start),
+            nalgebra::Vector3::from(t.end),
+        );
+        let d = (b - a).normalize();
+        let s = r.edge.as_ref().unwrap().accurate;
+        for p in [s.start, s.end] {
+            let v = nalgebra::Vector3::from(p) - a;
+            let off = (v - d * v.dot(&d)).norm() * 1000.0;
+            assert!(
+                off < 1.5,
+                "seed {seed}: an end lies {off:.1} mm from the true crease"
+            );
+        }
+    }
+}

@@ -2,6 +2,7 @@
 //! (label-propagation) variant's driver, and the least-squares plane fit.
 
 pub mod fit;
+pub mod layers;
 pub mod seq;
 
 pub use crate::normal_frame::NormalFrame;
@@ -379,7 +380,7 @@ pub fn grow_with_retry(
         max_dist_m: gp.max_dist_m * relax,
         ..*gp
     };
-    match grow(gp, SeedRule::Mean) {
+    let region = match grow(gp, SeedRule::Mean) {
         Err(PlaneError::TooSmall { .. }) => match grow(&relaxed, SeedRule::Mean) {
             Err(first @ PlaneError::TooSmall { .. }) => {
                 grow(gp, SeedRule::Consensus).map_err(|_| first)
@@ -387,5 +388,6 @@ pub fn grow_with_retry(
             other => other,
         },
         other => other,
-    }
+    }?;
+    Ok(layers::seed_layer(nf, region, (u, v), gp.min_pixels))
 }
