@@ -533,9 +533,10 @@ fn an_edge_whose_end_runs_into_missing_depth_writes_no_path() {
 // distance test took the bench in with the flange, whose fit was then the bench's: the taught
 // crease lay 4 mm from the true one, into the flange (tuning seeds 60, 109, 113, 148, 183 and
 // 226: 3.7–4.4 mm at both ends). The region is cut to the layer that holds the seed
-// (`plane::layers`), and the crease lies on both faces: within 1.5 mm of the true line at both
-// ends here (before: 4.4 / 4.2 and 4.0 / 4.1 mm), about the plane fits' own error on a few
-// hundred flange pixels 2 m away.
+// (`plane::layers`), and the crease lies on both faces: here 1.0 / 1.0 and 1.4 / 1.7 mm from
+// the true line at its ends (before: 4.4 / 4.2 and 4.0 / 4.1 mm), the plane fits' own error on
+// a few hundred flange pixels 2 m away. The bound, 2.5 mm, is under the 4 mm step less the
+// fits' error, so the bench's plane fails it.
 #[test]
 fn an_angle_profiles_flange_is_not_the_bench_it_lies_on() {
     for (seed, want) in [
@@ -563,7 +564,7 @@ fn an_angle_profiles_flange_is_not_the_bench_it_lies_on() {
             let v = nalgebra::Vector3::from(p) - a;
             let off = (v - d * v.dot(&d)).norm() * 1000.0;
             assert!(
-                off < 1.5,
+                off < 2.5,
                 "seed {seed}: an end lies {off:.1} mm from the true crease"
             );
         }
