@@ -54,11 +54,10 @@ pub const LAYER_BORDER_JUMP: f64 = 0.5;
 /// and its plane is their least-squares fit.
 pub fn seed_layer(
     nf: &NormalFrame,
-    region: Region,
+    mut region: Region,
     (u, v): (i64, i64),
     min_pixels: usize,
 ) -> Region {
-    let mut region = region;
     // A third surface (a step on a step) is cut on the next pass.
     for _ in 0..2 {
         match cut_once(nf, &region, (u, v), min_pixels) {
@@ -95,20 +94,18 @@ fn cut_once(nf: &NormalFrame, r: &Region, (u, v): (i64, i64), min_pixels: usize)
     let level = median(&mut all);
     let mut dev: Vec<f64> = all.iter().map(|x| (x - level).abs()).collect();
     let sigma = 1.4826 * median(&mut dev);
-    let window = |c: i64, half: i64, len: i64| (c - half).max(0)..=(c + half).min(len - 1);
-    let mut patch: Vec<f64> = Vec::new();
-    for y in window(v, SEED_HALF_PX, h) {
-        for x in window(u, SEED_HALF_PX, w) {
-            let i = (y * w + x) as usize;
-            if valid(i) {
-                patch.push(res[i]);
-            }
-        }
-    }
-    if patch.len() < 10 {
+    // The seed patch's pixels: its level, and where the layer's flood starts.
+    let patch_px: Vec<usize> = ((v - SEED_HALF_PX).max(0)..=(v + SEED_HALF_PX).min(h - 1))
+        .flat_map(|y| {
+            ((u - SEED_HALF_PX).max(0)..=(u + SEED_HALF_PX).min(w - 1))
+                .map(move |x| (y * w + x) as usize)
+        })
+        .filter(|&i| valid(i))
+        .collect();
+    if patch_px.len() < 10 {
         return None;
     }
-    let seed_level = median(&mut patch);
+    let seed_level = median(&mut patch_px.iter().map(|&i| res[i]).collect());
     let step = (seed_level - level).abs();
     if step < LAYER_MIN_STEP_M.max(LAYER_MIN_STEP_SIGMA * sigma) {
         return None;
@@ -127,15 +124,9 @@ fn cut_once(nf: &NormalFrame, r: &Region, (u, v): (i64, i64), min_pixels: usize)
     let upper = seed_level > level;
     let on = |i: usize| valid(i) && ((smooth[i] > mid) == upper);
     let mut layer = vec![false; n];
-    let mut stack: Vec<usize> = Vec::new();
-    for y in window(v, SEED_HALF_PX, h) {
-        for x in window(u, SEED_HALF_PX, w) {
-            let i = (y * w + x) as usize;
-            if on(i) && !layer[i] {
-                layer[i] = true;
-                stack.push(i);
-            }
-        }
+    let mut stack: Vec<usize> = patch_px.iter().copied().filter(|&i| on(i)).collect();
+    for &i in &stack {
+        layer[i] = true;
     }
     let at = |i: usize, dx: i64, dy: i64| {
         let (x, y) = ((i as i64) % w + dx, (i as i64) / w + dy);

@@ -81,7 +81,8 @@ pub struct Region {
     pub mask: Vec<bool>,
     /// Pixels in the region.
     pub pixels: usize,
-    /// The plane the growing ended with (mean normal through the centroid).
+    /// The plane the growing ended with (mean normal through the centroid); for a region cut
+    /// to the seed's layer ([`layers`]), the layer's least-squares fit.
     pub plane: Plane,
     /// Refit iterations used (parallel variant; 1 for the sequential one).
     pub iterations: u32,
