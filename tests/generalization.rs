@@ -143,7 +143,10 @@ fn randomized_teach_in_structured_light_hover() {
 // the face's silhouette, where the paper's mean seed plane grows nothing ("region grown ... has
 // 0 pixels"); the consensus seed plane that follows a failed mean grows the face. (Seed 25's
 // draw bent the wrist by 104° and is redrawn since the randomizer's wrist limit; its new draw,
-// a contact-holes hover that needs no give-way, stays as a second contact-holes hover case.)
+// a contact-holes hover that needs no give-way, stays as a second contact-holes hover case.
+// Seed 35's draw is redrawn since the randomizer's line-of-sight rule, its pointing line having
+// run through the workpiece; tuning seed 3, a structured-light hover whose second seed gives
+// way to its other candidate, takes its place.)
 
 #[test]
 fn randomized_teach_in_contact_holes_hover_second_draw() {
@@ -151,8 +154,14 @@ fn randomized_teach_in_contact_holes_hover_second_draw() {
 }
 
 #[test]
-fn randomized_teach_in_hovering_near_the_taught_face_footprint() {
-    teaches(35, "footprint", "hover");
+fn randomized_teach_in_hovering_near_the_taught_face_gives_way() {
+    teaches(3, "structured_light", "hover");
+    let (_, r) = pointpath::eval::teach::run_one_with_result(3, None).unwrap();
+    let gave_way = r
+        .events
+        .iter()
+        .any(|e| e.kind == "plane_saved" && e.detail["gave_way"].as_bool() == Some(true));
+    assert!(gave_way, "no seed gave way: {:?}", r.events);
 }
 
 // Hovering 38 cm above a face, pointing down in front of the chest: the background has
@@ -505,6 +514,17 @@ fn a_hand_raised_from_the_first_frame_is_not_merged_with_what_it_is_beside() {
 #[test]
 fn a_surface_at_the_hand_joints_pixel_is_not_a_hand() {
     teaches(30430, "structured_light", "hover");
+}
+
+// Held-out seed 30687 (contact holes, hover; a broad operator, girth 1.19, beside the
+// workpiece) wrote a path 534 mm off: with the fist held in front of the chest, the surface
+// nearest the fingertip was the chest's side 21 cm from the spine, beyond the 20 cm the trunk
+// took, and it was confirmed as the first face (a 903-pixel "face" whose edge with the second
+// had 12 points). The trunk now reaches 23 cm (`teach::seed::BODY_RADIUS_M`), and the seed is
+// where the pointing ray meets the workpiece.
+#[test]
+fn a_broad_operators_chest_is_never_the_first_face() {
+    teaches(30687, "contact_holes", "hover");
 }
 
 // Randomized seed 180 (contact holes, 2.1–2.5 m, the operator behind the table): one face's

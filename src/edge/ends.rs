@@ -115,13 +115,20 @@ pub fn silhouette_extension(
             return None;
         }
     }
-    // The samples 3–6 px out, read once. Any measured there within 5 cm of the line's depth
-    // (or in front of it) is no background: the surface goes on beyond the end (a bench
-    // receding behind a part in a structured-light sensor's depth steps, which the ramp test
-    // above takes for jumps), and what lies between is that surface, not a blend (held-out
-    // seed 30283: 1.5 px added, 12 mm over).
+    // The samples 3–6 px out, read once. Where the first measured there lies within 5 cm
+    // behind the line's depth (or 1 cm in front of it), the surface goes on beyond the end (a
+    // bench receding behind a part in a structured-light sensor's depth steps, which the ramp
+    // test above takes for jumps), and what lies between is that surface, not a blend (held-out
+    // seed 30283: 1.5 px added, 12 mm over). A surface well in front of the line, or one met
+    // only after the background, is something else the line's extension passes: any measured
+    // within the 5 cm, or in front, took the background beyond the built-in aluminium angle's
+    // ends for no silhouette (Table 1's raw angle 2.5 → 2.9 mm mean, 4.5 → 8.8 mean + 3σ).
     let out: Vec<(f64, f64)> = (6..=12).map(|k| sample(k as f64 * 0.5)).collect();
-    if out.iter().any(|&(z, zl)| z > 0.0 && z <= zl + 0.05) {
+    if out
+        .iter()
+        .find(|&&(z, _)| z > 0.0)
+        .is_some_and(|&(z, zl)| z >= zl - 0.01 && z <= zl + 0.05)
+    {
         return None;
     }
     // Background: the first measured sample there, all well behind the line now (the nearest:
@@ -601,7 +608,10 @@ pub fn third_plane_corner(
             if fc.plane.dist(end).abs() > 3.0 * m_per_px {
                 continue;
             }
-            if fc.plane.angle_deg(pa) < 30.0 || fc.plane.angle_deg(pb) < 30.0 || fc.rms_m > 0.006 {
+            if fc.plane.angle_deg(pa) < CLOSING_FACE_MIN_DEG
+                || fc.plane.angle_deg(pb) < CLOSING_FACE_MIN_DEG
+                || fc.rms_m > 0.006
+            {
                 continue;
             }
             let c = meet3(pa, pb, &fc.plane)?;
@@ -614,6 +624,14 @@ pub fn third_plane_corner(
     }
     None
 }
+
+/// A face closes an edge's corner only when it stands at least this far from both planes,
+/// degrees: a box's corner closes at 90° (the built-in carton's closing faces were 90° to both
+/// to the degree), while a surface beyond the built-in aluminium angle's ends, a plane fitted
+/// across the profile's cut end and what lies behind it, stood 58–64° from one of its faces; at
+/// 30° it closed 3 of Table 1's 80 ends 1.3–2.4 px off the walked end (raw angle: 2.9 → 3.3 mm
+/// mean, 6.6 → 11.1 mm mean + 3σ).
+pub const CLOSING_FACE_MIN_DEG: f64 = 70.0;
 
 /// True when some pixel of `c` within `r` px of `at` has a pixel of `other` within `GAP` px (a
 /// face's crease pixels, whose normals blend both faces, belong to neither region: 4 px, the

@@ -34,6 +34,22 @@ pub struct HandEval {
     pub tips_found: usize,
     /// tips_found / pointing_frames.
     pub tip_detection_rate: f64,
+    /// Each scene's debounced accuracy, in the order given.
+    pub scenes: Vec<SceneAccuracy>,
+}
+
+/// One scene's share of the judged frames.
+#[derive(Clone, Debug, Default, Serialize)]
+pub struct SceneAccuracy {
+    /// The scene's name (a randomized one's names its seed).
+    pub name: String,
+    /// Judged frames (past the debounce latency after a change of gesture).
+    pub judged: usize,
+    /// Of those, the frames whose debounced gesture was the truth's.
+    pub correct: usize,
+    /// Judged frames whose truth was `point` / `fist`, and those read as the other one.
+    pub point_as_fist: [usize; 2],
+    pub fist_as_point: [usize; 2],
 }
 
 fn idx(g: Option<Gesture>) -> usize {
@@ -80,6 +96,10 @@ pub fn run(
             HandSource::Right
         };
         let mut bg = crate::background::Background::new(k, Default::default());
+        let mut row = SceneAccuracy {
+            name: scene.cfg.name.clone(),
+            ..Default::default()
+        };
         for i in 0..n {
             let rf = scene.render(i);
             let t0 = std::time::Instant::now();
@@ -113,8 +133,18 @@ pub fn run(
             }
             if i >= last_change + p.debounce.saturating_sub(1) {
                 judged += 1;
+                row.judged += 1;
                 if pubd == tg {
                     ok += 1;
+                    row.correct += 1;
+                }
+                let (point, fist) = (Some(Gesture::Point), Some(Gesture::Fist));
+                if tg == point {
+                    row.point_as_fist[0] += 1;
+                    row.point_as_fist[1] += (pubd == fist) as usize;
+                } else if tg == fist {
+                    row.fist_as_point[0] += 1;
+                    row.fist_as_point[1] += (pubd == point) as usize;
                 }
             }
             if let Some(d) = d {
@@ -149,6 +179,7 @@ pub fn run(
                 }
             }
         }
+        e.scenes.push(row);
     }
     e.accuracy = ok as f64 / judged.max(1) as f64;
     e.raw_accuracy = ok_raw as f64 / e.frames.max(1) as f64;
@@ -231,5 +262,25 @@ pub fn report(e: &HandEval) -> String {
         100.0 * e.false_tip_rate,
         e.ms_per_hand
     );
+    if e.scenes.len() > 1 {
+        let mut worst: Vec<&SceneAccuracy> = e.scenes.iter().filter(|r| r.judged > 0).collect();
+        worst.sort_by(|a, b| {
+            let acc = |r: &SceneAccuracy| r.correct as f64 / r.judged as f64;
+            acc(a).total_cmp(&acc(b))
+        });
+        s += "\nthe scenes read worst (debounced accuracy; point read as fist, fist read as point):\n";
+        for r in worst.iter().take(5) {
+            s += &format!(
+                "  {:<24} {:5.1} % of {:>4} frames; point → fist {} of {}, fist → point {} of {}\n",
+                r.name,
+                100.0 * r.correct as f64 / r.judged as f64,
+                r.judged,
+                r.point_as_fist[1],
+                r.point_as_fist[0],
+                r.fist_as_point[1],
+                r.fist_as_point[0]
+            );
+        }
+    }
     s
 }

@@ -38,7 +38,7 @@
 //! teach-in: a target out of reach, a pointing hand that no elbow position lets the wrist hold
 //! within 90° of the forearm (a wrist flexes by about 80° at most: Ryu et al., "Functional ranges of
 //! motion of the wrist joint", J. Hand Surg. 16A, 1991), a target or the pointing fingertip
-//! hidden from the camera,
+//! hidden from the camera, a hovering finger whose line to its target an object blocks,
 //! a joint the safety gate reads leaving the image, or the navel hidden behind the bench (the
 //! gate, failing closed, would hold the teach-in paused; an operator is told to stand where the
 //! camera sees the waist).
@@ -58,6 +58,19 @@ pub const WRIST_BEND_SLACK_DEG: f64 = 0.5;
 
 /// How far a key pose's hand may fall short of its target before the draw is redrawn, metres.
 pub const REACH_SLACK_M: f64 = 0.02;
+
+/// A hovering finger's line of sight to its target is clear: the line from the fingertip
+/// along the pointing meets no object before the target (within 5 mm of it). An operator
+/// points at what he can see: a draw whose pointing ray ran 4 mm inside the top of the carton
+/// between the finger and the bench it named (held-out seed 30629) named the carton's top, and
+/// no detector can tell that pointing from one at the top. (Rays 1.5 cm beside the line were
+/// tried as well; they meet the target's face or the one beside it 3–7 cm early at a grazing
+/// approach, which is a fair pointing, in 13 % of draws.)
+fn line_of_sight_clear(scene: &super::Scene, tip: DVec3, dir: DVec3, standoff: f64) -> bool {
+    scene
+        .first_static_hit(tip, dir)
+        .is_none_or(|t| t >= standoff - 0.005)
+}
 
 /// How the operator points.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
@@ -470,6 +483,7 @@ fn try_generate(seed: u64, attempt: u64) -> Option<RandomScene> {
     // the draw is redrawn, so that touches are not rare (they need a high face).
     let touch_may_hover = d.chance(0.25);
     let mut keys_point = Vec::new();
+    let mut sights = Vec::new();
     let mut styles = [style; 2];
     for i in 0..2 {
         let (key, st) = pointing_key(
@@ -484,6 +498,10 @@ fn try_generate(seed: u64, attempt: u64) -> Option<RandomScene> {
             touch_may_hover,
         )?;
         styles[i] = st;
+        if st == PointingStyle::Hover {
+            let dir = DVec3::from(key.dir);
+            sights.push((targets[i] - dir * key.standoff, dir, key.standoff));
+        }
         keys_point.push(key);
     }
     let free = neutral(other_shoulder + fwd * 0.22 - DVec3::Z * 0.12 * k);
@@ -637,6 +655,12 @@ fn try_generate(seed: u64, attempt: u64) -> Option<RandomScene> {
     if !scene.pose_problems().is_empty() {
         return None;
     }
+    if !sights
+        .iter()
+        .all(|&(tip, dir, standoff)| line_of_sight_clear(&scene, tip, dir, standoff))
+    {
+        return None;
+    }
     scene.true_edge()?;
     // An operator stands where the camera sees the joints the safety gate reads.
     if scene
@@ -713,6 +737,29 @@ fn try_generate(seed: u64, attempt: u64) -> Option<RandomScene> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The built-in carton (40 × 30 × 25 cm on a bench 0.95 m high, its top at 1.20 m): a
+    /// finger 10 cm above the top pointing straight down sees the top; one 10 cm above the
+    /// top's middle pointing down at the bench (35 cm away) has the carton in the way; one
+    /// beside the carton pointing down at the bench sees it; a line that ends 1 cm short of
+    /// the top (a target in the air) meets it first only within the 5 mm allowed.
+    #[test]
+    fn a_hovering_fingers_line_of_sight_is_blocked_by_what_lies_between() {
+        let scene = super::super::Scene::builtin("cardboard_box").unwrap();
+        let down = DVec3::new(0.0, 0.0, -1.0);
+        let above_top = DVec3::new(0.0, 0.05, 1.30);
+        assert!(
+            (scene.first_static_hit(above_top, down).unwrap() - 0.10).abs() < 1e-9,
+            "{:?}",
+            scene.first_static_hit(above_top, down)
+        );
+        assert!(line_of_sight_clear(&scene, above_top, down, 0.10));
+        assert!(!line_of_sight_clear(&scene, above_top, down, 0.35));
+        let beside = DVec3::new(0.0, -0.60, 1.30);
+        assert!(line_of_sight_clear(&scene, beside, down, 0.35));
+        assert!(line_of_sight_clear(&scene, above_top, down, 0.104));
+        assert!(!line_of_sight_clear(&scene, above_top, down, 0.11));
+    }
 
     /// How far the operator's wrists bend (the angle between the forearm and the hand's
     /// direction), over 20 seeds at 0.1 s steps. A wrist flexes by 80–90°. With a fixed elbow

@@ -117,6 +117,16 @@ impl Scene {
         self.rot * (p - self.cam)
     }
 
+    /// The distance along the ray from `o` along unit `dir` (world frame) to the first static
+    /// object it meets (the operator is not static), `None` when it meets none.
+    pub fn first_static_hit(&self, o: DVec3, dir: DVec3) -> Option<f64> {
+        let (oc, dc) = (self.to_camera(o), self.rot * dir);
+        self.statics
+            .iter()
+            .filter_map(|p| p.shape.intersect(oc, dc, 1e-6).map(|h| h.t))
+            .min_by(f64::total_cmp)
+    }
+
     /// Renders frame `i` (0-based). Deterministic in (scene, seed, i).
     pub fn render(&mut self, i: usize) -> RenderedFrame {
         let k = self.intrinsics;

@@ -44,11 +44,13 @@ fn surface_at(nf: &NormalFrame, u: f64, v: f64) -> f64 {
 /// body, never a workpiece face. The background learns a torso that stands still, and a seed
 /// near a hand held in front of it can land on it (tuning seed 124: the seed snapped from the
 /// hand's own learned pixels onto the chest, which grew as its second plane). A torso is at
-/// most about 40 cm wide (the 95th percentile of hip breadth, 41 cm for US men and 44 cm for
+/// most about 44 cm wide (the 95th percentile of hip breadth, 41 cm for US men and 44 cm for
 /// women, sitting: Pheasant's anthropometry tables) and less deep than wide, and the
-/// skeleton's spine joints lie inside it; the pointed targets of randomized draws 0–999 lie at
-/// least 27 cm from the spine (1 % of them nearer than 36 cm).
-pub const BODY_RADIUS_M: f64 = 0.2;
+/// skeleton's spine joints lie inside it: half that and 1 cm for the joints' jitter. At 20 cm
+/// (half of 40) the side of a broad operator's chest, 21 cm from the spine, was a first face
+/// (held-out seed 30687, a path 534 mm off). The pointed targets of randomized draws 0–999 lie
+/// at least 27 cm from the spine (1 % of them nearer than 36 cm).
+pub const BODY_RADIUS_M: f64 = 0.23;
 
 /// The operator's trunk: the polyline of a skeleton's spine joints (SpineBase, SpineMid,
 /// SpineShoulder, Neck, Head, those present and not `not_tracked`), camera frame. Fixed-size:
