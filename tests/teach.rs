@@ -156,6 +156,63 @@ fn a_pointing_held_under_the_minimum_does_not_confirm() {
     }
 }
 
+/// A hand 2.2 m away read `point` and `fist` by turns (tuning seed 133): `fist` was published
+/// 233 ms into the hold, too soon to confirm it, `point` again 633 ms later, and the closing
+/// hand's false tips, 20 cm from the finger's, were most of that second, confirmed, hold's
+/// tips; the seed fell on one (no surface there). A pointing published again within
+/// `CONTINUE_MS` whose first tip continues the earlier tips (near them, its ray along theirs)
+/// keeps them, and the seed is the finger's; one whose first tip lies elsewhere starts afresh
+/// (and here, as before, the closing hand's majority wins).
+#[test]
+fn a_pointing_cut_short_by_a_misread_fist_goes_on_when_point_returns() {
+    use pointpath::hand::Tip;
+    let debounce = TeachParams::default().debounce;
+    let pointing = |p: [f64; 3], px: f64| {
+        let mut h = hand(Some(Gesture::Point), 200.0);
+        let t = Tip {
+            px: [px, 100.0],
+            p,
+            angle_deg: 30.0,
+        };
+        h.tips = vec![t];
+        h.pointing = Some(t);
+        h.ray_from = [p[0] - 0.02, p[1] - 0.1, p[2]];
+        h
+    };
+    let (finger, closing) = ([0.0, 0.0, 1.5], [0.2, -0.15, 1.5]);
+    for (second, continued) in [([0.01, 0.005, 1.5], true), ([0.3, 0.1, 1.5], false)] {
+        let mut sm = StateMachine::new(TeachParams::default());
+        let mut i = 0;
+        let push = |sm: &mut StateMachine, h: &HandDetection, n: usize, i: &mut u32| {
+            let mut out = Vec::new();
+            for _ in 0..n {
+                out.extend(sm.step(&frame(*i, true), Some(h), 512));
+                *i += 1;
+            }
+            out
+        };
+        run(&mut sm, 6, true, Some(Gesture::Fist), 200.0, &mut i);
+        // Published for 3 frames (100 ms), then a fist: ignored.
+        push(&mut sm, &pointing(finger, 230.0), debounce + 2, &mut i);
+        assert!(run(&mut sm, debounce, true, Some(Gesture::Fist), 200.0, &mut i).is_empty());
+        assert!(sm.events.iter().any(|e| e.kind == "confirm_ignored"));
+        // Point again: 4 frames of the finger from its publication on, then 5 of the closing
+        // hand (published 300 ms in all), then the fist.
+        let px2 = if continued { 231.0 } else { 260.0 };
+        push(&mut sm, &pointing(second, px2), debounce + 3, &mut i);
+        push(&mut sm, &pointing(closing, 400.0), 5, &mut i);
+        let a = run(&mut sm, debounce, true, Some(Gesture::Fist), 200.0, &mut i);
+        let Some(Action::SavePlane { tip_px, .. }) = a.first() else {
+            panic!("no plane saved: {a:?} {:?}", sm.events);
+        };
+        if continued {
+            assert!(tip_px[0] < 250.0, "the finger's tip, not {tip_px:?}");
+        } else {
+            assert_eq!(tip_px[0], 400.0, "another pointing starts afresh");
+        }
+    }
+}
+
 /// A hold of 15 pointing frames whose finger axes scatter by 3° (σ per axis: a median of 3.5°
 /// off, as fitted finger axes are on randomized teach-ins) around the true direction, two of them
 /// palm fallbacks 14° off: the confirmed ray runs within 2.5° of the truth (the mean of 12

@@ -293,6 +293,11 @@ pub struct StateMachine {
     kept: Option<(PointingTips, f64, f64)>,
     /// When the published `point` began (ms), or as restored after a kept pause.
     point_since: f64,
+    /// The tips of a pointing whose confirmation was ignored as too short, and when (ms): the
+    /// pointing that `point` publishes next may continue it ([`CONTINUE_MS`]).
+    carried: Option<(PointingTips, f64)>,
+    /// Those tips while the pointing just published has shown no tip yet.
+    continued: Option<PointingTips>,
     pub planes_saved: usize,
     pub events: Vec<Event>,
 }
@@ -318,6 +323,8 @@ impl StateMachine {
             jogging: false,
             kept: None,
             point_since: 0.0,
+            carried: None,
+            continued: None,
             planes_saved: 0,
             events: Vec::new(),
         }
@@ -429,6 +436,7 @@ impl StateMachine {
             self.deb = Debouncer::new(self.p.debounce);
             self.last = None;
             self.tips.clear();
+            (self.carried, self.continued) = (None, None);
             return actions;
         }
         if self.paused {
@@ -462,13 +470,24 @@ impl StateMachine {
             None => self.deb.push(hand.and_then(|h| h.raw)),
         };
         if g != self.last && g == Some(Gesture::Point) {
-            // A new pointing: its tips alone pick the seed, from the frame that publishes it on.
+            // A new pointing: its tips alone pick the seed, from the frame that publishes it on,
+            // unless it goes on with one whose confirmation came too soon.
             self.tips.clear();
             self.point_since = t;
+            self.continued = self
+                .carried
+                .take()
+                .filter(|(_, tc)| t - tc <= CONTINUE_MS)
+                .map(|(c, _)| c);
         }
         if let Some(h) = hand {
             if g == Some(Gesture::Point) && h.raw == Some(Gesture::Point) {
                 if let Some(tip) = h.pointing {
+                    if let Some(c) = self.continued.take() {
+                        if continues(&c, (tip.p, h.ray_from)) {
+                            self.tips = c;
+                        }
+                    }
                     if self.tips.len() == TIP_HISTORY {
                         self.tips.pop_front();
                     }
@@ -542,9 +561,11 @@ impl StateMachine {
                 if self.mode == Mode::TeachPoints && prev == Some(Gesture::Point) =>
             {
                 let steady = steady_tip(&self.tips);
-                self.tips.clear();
+                let tips = std::mem::take(&mut self.tips);
+                self.continued = None;
                 let held = t - self.point_since;
                 if held < MIN_POINT_HOLD_MS {
+                    self.carried = (!tips.is_empty()).then_some((tips, t));
                     self.event(
                         t,
                         "confirm_ignored",
@@ -604,6 +625,40 @@ impl StateMachine {
 /// `point` for 5 frames with its ray on the bench beside the part; the fist confirmed that, and
 /// a path 190 mm off was written.
 pub const MIN_POINT_HOLD_MS: f64 = 250.0;
+
+/// A pointing published again within this long (ms) after a fist that came too soon to confirm
+/// it ([`MIN_POINT_HOLD_MS`]) may be the same pointing, its finger lost for a moment: a hand
+/// 2.2 m away read `point` and `fist` by turns, the debouncer published `fist` 233 ms into the
+/// hold and `point` again 633 ms later (tuning seed 133). Its frames then keep the earlier
+/// frames' tips when its first tip [`continues`] them.
+pub const CONTINUE_MS: f64 = 1000.0;
+
+/// A pointing's first tip continues earlier tips when it lies within this distance of their
+/// steady tip, metres, and its ray within [`CONTINUE_RAY_DEG`] of theirs: the finger has not
+/// moved to point elsewhere (pointing at another face turns the ray by tens of degrees). A
+/// single frame's tip at 2.2 m lies up to 8 px along the finger from the steady one (5.4 cm at
+/// seed 133), and its ray is off by 3–10°; the false tips of a closing hand lay 15–22 cm from
+/// the finger's (seeds 91, 133).
+pub const CONTINUE_TIP_M: f64 = 0.08;
+
+/// See [`CONTINUE_TIP_M`], degrees.
+pub const CONTINUE_RAY_DEG: f64 = 15.0;
+
+/// Whether a pointing frame's tip and ray origin `(tip, from)` continue the pointing of `tips`
+/// ([`CONTINUE_TIP_M`]).
+pub fn continues(tips: &PointingTips, (tip, from): ([f64; 3], [f64; 3])) -> bool {
+    let Some((_, t0, f0)) = steady_tip(tips) else {
+        return false;
+    };
+    let v = |a: [f64; 3]| nalgebra::Vector3::from(a);
+    let ray = |t: [f64; 3], f: [f64; 3]| (v(t) - v(f)).try_normalize(1e-9);
+    let near = (v(tip) - v(t0)).norm() <= CONTINUE_TIP_M;
+    let aligned = match (ray(tip, from), ray(t0, f0)) {
+        (Some(a), Some(b)) => a.dot(&b) >= CONTINUE_RAY_DEG.to_radians().cos(),
+        _ => false,
+    };
+    near && aligned
+}
 
 /// A pointing's frames, oldest first: each frame's fingertip pixel, its 3D tip and the ray's
 /// origin behind the tip (metres, camera frame).
