@@ -549,24 +549,6 @@ fn an_edge_whose_end_runs_into_missing_depth_writes_no_path() {
     );
 }
 
-// Held-out seed 30724 (structured light, 2.4 m, hovering over a carton's top) wrote a path
-// 700-900 mm off: the hold's ray, 11° off, passed the carton and met the bench's front side
-// 1.2 m from the fingertip; that was the first face, and the bench's top, the second face moved
-// in the ray's cone, met it along the bench's edge. A ray is followed 60 cm at most
-// (`teach::seed::MAX_RAY_M`; the operator hovers 2–40 cm away): that pointing has no seed, and
-// no path is written.
-#[test]
-fn a_pointing_ray_that_runs_far_past_the_part_writes_no_path() {
-    let c = run_one(30724, None).unwrap();
-    assert_eq!(
-        (c.sensor, c.style),
-        ("structured_light", "hover"),
-        "seed 30724 draws another scene now"
-    );
-    assert!(c.errors_mm.is_none(), "a path was written: {c:?}");
-    assert_ne!(c.outcome, Outcome::Success);
-}
-
 // An angle profile's inside corner: its 4 mm flange lies on the bench, and the grower's 8 mm
 // distance test took the bench in with the flange, whose fit was then the bench's: the taught
 // crease lay 4 mm from the true one, into the flange (tuning seeds 60, 109, 113, 148, 183 and

@@ -111,18 +111,10 @@ pub fn vertex_at(nf: &NormalFrame, px: [f64; 2]) -> Option<[f64; 3]> {
     (q[3] > 0.0).then(|| [q[0] as f64, q[1] as f64, q[2] as f64])
 }
 
-/// The farthest a pointing ray is followed from the fingertip, metres: an operator points from
-/// 2–40 cm (the hovering range, drawn so by `scene::random`), and a ray 1–4° off (a
-/// hold's mean ray) misses by 1–4 cm at 60 cm but by 3–10 cm at 1.5 m, the march's limit
-/// before: held-out seed 30724 (structured light, 2.4 m) hovered over a carton's top with its
-/// ray 11° off, which passed the carton and met the bench's front side 1.2 m on; that and the
-/// bench's top, the second face moved in its cone, were taught, a path 700–900 mm off.
-pub const MAX_RAY_M: f64 = 0.6;
-
 /// Marches the ray from `tip` along unit `dir` (camera frame, metres) over the background
-/// surface of `nf` until it reaches it, at most [`MAX_RAY_M`]; the pixel there and the distance
-/// along the ray. The march starts 1 cm beyond the tip (past the finger's own background
-/// pixel). A ray that reaches the operator's `trunk` first meets no face: `None`.
+/// surface of `nf` until it reaches it; the pixel there and the distance along the ray. The
+/// march starts 1 cm beyond the tip (past the finger's own background pixel). A ray that
+/// reaches the operator's `trunk` first meets no face: `None`.
 pub fn ray_to_surface(
     nf: &NormalFrame,
     tip: [f64; 3],
@@ -131,7 +123,7 @@ pub fn ray_to_surface(
 ) -> Option<([f64; 2], f64)> {
     let k: &Intrinsics = &nf.k;
     let mut s = 0.01;
-    while s <= MAX_RAY_M {
+    while s < 1.5 {
         let q = [
             tip[0] + dir[0] * s,
             tip[1] + dir[1] * s,
@@ -367,8 +359,12 @@ pub fn snap(nf: &NormalFrame, (u, v): (i64, i64), radius: i64, patch: i64) -> (i
 mod tests {
     use super::*;
 
-    /// A 200 × 200 image (f = 200 px) of a wall facing the camera 1 m away.
-    fn wall_1m() -> NormalFrame {
+    /// A wall facing the camera 1 m away, a tip 20 cm in front of it pointing straight at it:
+    /// the cone's rays come nearest the axis first, the axis's hit first, each ray's hit where a
+    /// ray at its angle meets the wall (within the march's 4 mm step, under a pixel here), and
+    /// none beyond the cone.
+    #[test]
+    fn a_cone_hits_the_wall_ring_by_ring() {
         let k = crate::frame::Intrinsics::centred(200, 200, 200.0);
         let n = k.len();
         let mut nf = NormalFrame {
@@ -386,17 +382,6 @@ mod tests {
                 1.0,
             ];
         }
-        nf
-    }
-
-    /// A wall facing the camera 1 m away, a tip 20 cm in front of it pointing straight at it:
-    /// the cone's rays come nearest the axis first, the axis's hit first, each ray's hit where a
-    /// ray at its angle meets the wall (within the march's 4 mm step, under a pixel here), and
-    /// none beyond the cone.
-    #[test]
-    fn a_cone_hits_the_wall_ring_by_ring() {
-        let nf = wall_1m();
-        let k = nf.k;
         let tip = [0.0, 0.0, 0.8];
         let hits = cone_hits(&nf, tip, [0.0, 0.0, 1.0], None, 8.0);
         assert_eq!(hits.len(), 1 + 8 * CONE_SPOKES, "every ray meets the wall");
@@ -420,22 +405,6 @@ mod tests {
         assert!(
             cone_hits(&nf, tip, [0.0, 0.0, 0.0], None, 8.0).is_empty(),
             "no direction"
-        );
-    }
-
-    /// The wall 1 m away: a ray from 50 cm before it meets it (0.5 m on); from 70 cm before it,
-    /// beyond [`MAX_RAY_M`], it meets nothing (its hit would be centimetres off).
-    #[test]
-    fn a_pointing_ray_is_followed_only_so_far() {
-        let nf = wall_1m();
-        let near = ray_to_surface(&nf, [0.0, 0.0, 0.5], [0.0, 0.0, 1.0], None);
-        assert!(
-            near.is_some_and(|(_, s)| (s - 0.5).abs() < 0.01),
-            "{near:?}"
-        );
-        assert_eq!(
-            ray_to_surface(&nf, [0.0, 0.0, 0.3], [0.0, 0.0, 1.0], None),
-            None
         );
     }
 
