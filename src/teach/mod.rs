@@ -651,13 +651,27 @@ pub fn continues(tips: &PointingTips, (tip, from): ([f64; 3], [f64; 3])) -> bool
         return false;
     };
     let v = |a: [f64; 3]| nalgebra::Vector3::from(a);
-    let ray = |t: [f64; 3], f: [f64; 3]| (v(t) - v(f)).try_normalize(1e-9);
-    let near = (v(tip) - v(t0)).norm() <= CONTINUE_TIP_M;
-    let aligned = match (ray(tip, from), ray(t0, f0)) {
-        (Some(a), Some(b)) => a.dot(&b) >= CONTINUE_RAY_DEG.to_radians().cos(),
-        _ => false,
+    let ray = |t: [f64; 3], f: [f64; 3]| {
+        (v(t) - v(f))
+            .try_normalize(1e-9)
+            .map(|d| (t, [d.x, d.y, d.z]))
     };
-    near && aligned
+    match (ray(tip, from), ray(t0, f0)) {
+        (Some(a), Some(b)) => pointings_agree(a, b, CONTINUE_TIP_M, CONTINUE_RAY_DEG),
+        _ => false,
+    }
+}
+
+/// Whether two pointings (tip and unit ray direction, camera frame) have their tips within
+/// `max_m` metres and their rays within `max_deg` degrees.
+pub fn pointings_agree(
+    (ta, da): ([f64; 3], [f64; 3]),
+    (tb, db): ([f64; 3], [f64; 3]),
+    max_m: f64,
+    max_deg: f64,
+) -> bool {
+    let v = |a: [f64; 3]| nalgebra::Vector3::from(a);
+    (v(ta) - v(tb)).norm() <= max_m && v(da).dot(&v(db)) >= max_deg.to_radians().cos()
 }
 
 /// A pointing's frames, oldest first: each frame's fingertip pixel, its 3D tip and the ray's

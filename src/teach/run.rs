@@ -43,10 +43,7 @@ type Ray = ([f64; 3], [f64; 3]);
 /// Whether pointing `b` repeats pointing `a`: tips within [`REPEAT_TIP_M`] and rays within
 /// [`REPEAT_RAY_DEG`].
 fn repeats(a: &Ray, b: &Ray) -> bool {
-    use nalgebra::Vector3;
-    let d = (Vector3::from(a.0) - Vector3::from(b.0)).norm();
-    let cos = Vector3::from(a.1).dot(&Vector3::from(b.1));
-    d <= REPEAT_TIP_M && cos >= REPEAT_RAY_DEG.to_radians().cos()
+    super::pointings_agree(*a, *b, REPEAT_TIP_M, REPEAT_RAY_DEG)
 }
 
 /// Teach-loop errors (bad input, no GPU when one is demanded).
