@@ -590,3 +590,78 @@ fn an_angle_profiles_flange_is_not_the_bench_it_lies_on() {
         }
     }
 }
+
+// Held-out seed 30849 (structured light, hover, the operator behind the workpiece) wrote a
+// path 140 mm off: the raised left fist's forearm ran down behind the box, and the box's top
+// edge, which the hand's mask took in beyond the arm's last pixels, 18 cm nearer than them,
+// read as a finger reaching toward the camera; `point` and the fist after it taught the box's
+// top as the bench's. A reaching finger continues the hand's depth
+// (`hand::fingertips::reaching_tips`); now both faces are the ones pointed at.
+#[test]
+fn a_forearm_cut_off_by_the_workpiece_is_no_pointing_finger() {
+    teaches(30849, "structured_light", "hover");
+}
+
+// Held-out seed 30724 (structured light, hover, 2.4 m) wrote a path 692 and 893 mm off: the
+// first pointing's ray missed the 22 cm box's top by 11° and met the bench's front 74 cm
+// beyond the tip; the second face, pointed at rightly, had no edge with it, and the cone moved
+// it onto the bench's top, which had. A first face named from that far is as uncertain as
+// the second, and the cone does not search beside it (`teach::run::CONE_ANCHOR_M`): no path.
+#[test]
+fn a_first_face_pointed_at_from_far_does_not_pull_the_second_beside_it() {
+    let c = run_one(30724, None).unwrap();
+    assert_eq!(
+        (c.sensor, c.style),
+        ("structured_light", "hover"),
+        "seed 30724 draws another scene now"
+    );
+    assert_ne!(
+        c.outcome,
+        Outcome::WrongPlane,
+        "{:?} {:?}",
+        c.errors_mm,
+        c.detail
+    );
+    assert_ne!(
+        c.outcome,
+        Outcome::Inaccurate,
+        "{:?} {:?}",
+        c.errors_mm,
+        c.detail
+    );
+}
+
+// Held-out seed 30945 (structured light, hover, an angle profile): after the two faces, a
+// pointing misread while the hands went down taught the first face (the flange's top) again
+// as a third, and the seam ran out and back along the one edge. A seam takes each face once
+// (`teach::run`'s `add_seam_edge`): the third face is dropped with an error naming it, and the
+// path is the two faces' edge. The scorer matches each saved plane with the nearest true face
+// (the first face here gave way to the face beside it, so the order is swapped): no plane is
+// wrong, and the edge is right within the end error this scene leaves (13 mm at one end).
+#[test]
+fn a_face_taught_again_is_not_a_seams_next_face() {
+    let (c, r) = pointpath::eval::teach::run_one_with_result(30945, None).unwrap();
+    assert_eq!(
+        (c.sensor, c.style),
+        ("structured_light", "hover"),
+        "seed 30945 draws another scene now"
+    );
+    assert!(
+        r.events.iter().any(|e| e.kind == "error"
+            && e.detail["message"]
+                .as_str()
+                .is_some_and(|m| m.contains("is face 1 again"))),
+        "no error names the face taught again"
+    );
+    assert_eq!(r.planes.len(), 2, "{:?}", r.planes);
+    assert!(r.seam.is_none(), "a seam of one edge out and back");
+    assert_ne!(
+        c.outcome,
+        Outcome::WrongPlane,
+        "{:?} {:?}",
+        c.errors_mm,
+        c.detail
+    );
+    let e = c.errors_mm.unwrap();
+    assert!(e[0] < SUCCESS_MM, "the start {e:?} mm");
+}

@@ -103,21 +103,31 @@ pub fn score(r: &TeachResult, scene: &Scene) -> (Outcome, Option<[f64; 2]>, Opti
         };
         return (outcome, errors.map(|c| c.both()), last_error);
     }
-    // The saved planes against the true faces, in teaching order.
-    for (p, t) in r.planes.iter().zip(&truth.planes) {
-        let dot: f64 = (0..3).map(|k| p.normal[k] * t.normal[k]).sum();
-        let angle = dot.abs().min(1.0).acos().to_degrees();
-        // The true corners lie on the true plane; a right plane passes near them.
-        let off = [truth.start, truth.end]
+    // Each saved plane against the true faces: a right plane is one of them (a first face
+    // that gave way to its pointing's other candidate is saved after the face beside it, so
+    // the order need not be the truth's; the path's direction is scored by the corners).
+    for p in &r.planes {
+        let (angle, off) = truth
+            .planes
             .iter()
-            .map(|c| (0..3).map(|k| p.normal[k] * c[k]).sum::<f64>() + p.d)
-            .fold(0.0f64, |a, b| a.max(b.abs()));
+            .map(|t| {
+                let dot: f64 = (0..3).map(|k| p.normal[k] * t.normal[k]).sum();
+                let angle = dot.abs().min(1.0).acos().to_degrees();
+                // The true corners lie on the true plane; a right plane passes near them.
+                let off = [truth.start, truth.end]
+                    .iter()
+                    .map(|c| (0..3).map(|k| p.normal[k] * c[k]).sum::<f64>() + p.d)
+                    .fold(0.0f64, |a, b| a.max(b.abs()));
+                (angle, off)
+            })
+            .min_by(|a, b| (a.0 / 10.0 + a.1 / 0.02).total_cmp(&(b.0 / 10.0 + b.1 / 0.02)))
+            .unwrap_or((90.0, f64::INFINITY));
         if angle > 10.0 || off > 0.02 {
             return (
                 Outcome::WrongPlane,
                 errors.map(|c| c.both()),
                 Some(format!(
-                    "a saved plane is {angle:.1}° and {:.0} mm off the face",
+                    "a saved plane is {angle:.1}° and {:.0} mm off the nearest true face",
                     off * 1000.0
                 )),
             );

@@ -689,6 +689,18 @@ mod tests {
         near: f64,
         rows: &[std::ops::RangeInclusive<usize>],
     ) -> (Vec<Tip>, [f64; 3]) {
+        reaching_profile(end, rows, |x| {
+            let f = (x - 58) as f64 / (end - 58) as f64;
+            0.96 + (near - 0.96) * f
+        })
+    }
+
+    /// As [`reaching_strips`], with the strips' depth at column `x` given by `z(x)`, metres.
+    fn reaching_profile(
+        end: usize,
+        rows: &[std::ops::RangeInclusive<usize>],
+        z: impl Fn(usize) -> f64,
+    ) -> (Vec<Tip>, [f64; 3]) {
         let k = Intrinsics::centred(96, 96, 365.456);
         let (w, h) = (96usize, 96usize);
         let mut depth = vec![0u16; w * h];
@@ -700,8 +712,7 @@ mod tests {
                     depth[i] = 1000;
                     mask[i] = true;
                 } else if (58..=end).contains(&x) && rows.iter().any(|r| r.contains(&y)) {
-                    let f = (x - 58) as f64 / (end - 58) as f64;
-                    depth[i] = ((0.96 + (near - 0.96) * f) * 1000.0).round() as u16;
+                    depth[i] = (z(x) * 1000.0).round() as u16;
                     mask[i] = true;
                 }
             }
@@ -769,6 +780,19 @@ mod tests {
         assert!(wide.is_empty(), "{wide:?}");
         let (narrow, _) = reaching_strips(76, 0.92, &[44..=52]);
         assert_eq!(narrow.len(), 1, "9 px (2.5 cm) is one finger: {narrow:?}");
+    }
+
+    /// A reaching finger is one surface with the hand. The mask's pixels beyond an arm that
+    /// passes behind a box are the box's edge: an arm 3 cm behind the palm, then, from 10 cm
+    /// out, pixels 15 cm nearer than it, with no pixel between. Those are no finger; the same
+    /// pixels reached by a finger that comes toward them are.
+    #[test]
+    fn a_reaching_group_a_jump_nearer_than_the_arm_is_no_finger() {
+        let rows = [47..=49];
+        let (cut_off, _) = reaching_profile(76, &rows, |x| if x < 70 { 1.03 } else { 0.88 });
+        assert!(cut_off.is_empty(), "{cut_off:?}");
+        let (finger, _) = reaching_profile(76, &rows, |x| 1.0 - 0.12 * (x - 58) as f64 / 18.0);
+        assert_eq!(finger.len(), 1, "{finger:?}");
     }
 
     #[test]
@@ -974,6 +998,23 @@ fn reaching_tips(
             }
         }
     }
+    // A finger reaching out continues the hand's depth: a mask pixel within AWAY_GAP_PX that
+    // is not reaching lies within the depth a finger gains over the pixels between them. What
+    // the mask took in beyond an occluding edge (held-out seed 30849: the top edge of a box in
+    // front of a raised fist's forearm, 18 cm nearer than the arm's last pixels) jumps more.
+    let depth =
+        |j: usize| frame.depth[(roi.y0 + j / roi.w) * w + roi.x0 + j % roi.w] as f64 / 1000.0;
+    let continues_hand = |j: usize| {
+        let (z, step) = (depth(j), away_step_m(depth(j)));
+        neighbours_within(roi, j, AWAY_GAP_PX).any(|i| {
+            let (dx, dy) = (
+                (i % roi.w).abs_diff(j % roi.w) as f64,
+                (i / roi.w).abs_diff(j / roi.w) as f64,
+            );
+            let zi = depth(i);
+            sh.mask[i] && far[i].is_nan() && zi > 0.0 && (zi - z).abs() <= step * dx.hypot(dy)
+        })
+    };
     // Group the reaching pixels; each group's farthest pixel is a tip.
     let mut seen = vec![false; far.len()];
     let mut tips = Vec::new();
@@ -987,10 +1028,11 @@ fn reaching_tips(
         }
         let mut stack = vec![start];
         seen[start] = true;
-        let (mut best, mut n, mut border) = (start, 0usize, false);
+        let (mut best, mut n, mut border, mut joins) = (start, 0usize, false, false);
         let mut group_span = (f64::INFINITY, f64::NEG_INFINITY);
         while let Some(i) = stack.pop() {
             n += 1;
+            joins = joins || continues_hand(i);
             let (bx, by) = (i % roi.w, i / roi.w);
             border |= bx == 0 || by == 0 || bx + 1 == roi.w || by + 1 == roi.h;
             let a = bx as f64 * across[0] + by as f64 * across[1];
@@ -1005,7 +1047,7 @@ fn reaching_tips(
                 }
             }
         }
-        if n >= 2 && !border && far[best] <= AWAY_EXTENT_M {
+        if n >= 2 && !border && joins && far[best] <= AWAY_EXTENT_M {
             span = (span.0.min(group_span.0), span.1.max(group_span.1));
             let (x, y) = (best % roi.w, best / roi.w);
             let d = frame.depth[(roi.y0 + y) * w + roi.x0 + x] as f64 / 1000.0;

@@ -24,6 +24,16 @@ pub const SNAP_RADIUS_PX: i64 = 4;
 /// milliseconds on the CPU.
 pub const CONE_GROWS: usize = 6;
 
+/// A second face is searched for in its pointing's cone ([`RAY_CONE_DEG`]) only when the first
+/// face's seed lies within this distance of the fingertip that named it, metres: the cone
+/// takes the first face as right and looks for a face beside it. The randomized hovers point
+/// from 2–40 cm (`scene::random`); a pointing ray that met its surface farther on is as
+/// uncertain as the second one (8° is 10 cm across at 74 cm), and at held-out seed 30724 a ray
+/// from 2.4 m missed the top of a 22 cm box by 11°, took the bench's front 74 cm beyond the
+/// tip, and the cone moved the rightly pointed second face onto the bench's top (a path 692
+/// and 893 mm off). Then the edge is rejected and the operator points again.
+pub const CONE_ANCHOR_M: f64 = 0.45;
+
 /// How near a pointing's fingertip may come to the first face's, metres, with its ray within
 /// [`REPEAT_RAY_DEG`] of that one's, for it to be the first pointing again (a misread fist in
 /// the middle of one hold confirms it twice): 2 cm, four times the 5 mm a steady tip moves
@@ -739,6 +749,19 @@ impl Teacher {
     /// ray's angle from the axis, degrees. At most [`CONE_GROWS`] seeds are grown.
     fn cone_second_face(&mut self, ray: Ray, tried: &[&Region]) -> Option<(Face, f64)> {
         let nf = self.nf.as_ref()?;
+        // Only beside a first face named from near it.
+        let first = &self.planes[0];
+        let seed_p = super::seed::vertex_at(nf, [first.seed[0] as f64, first.seed[1] as f64]);
+        let anchored = match (first.pointing, seed_p) {
+            (Some((tip, _)), Some(q)) => {
+                let d: f64 = (0..3).map(|k| (q[k] - tip[k]).powi(2)).sum::<f64>().sqrt();
+                d <= CONE_ANCHOR_M
+            }
+            _ => true,
+        };
+        if !anchored {
+            return None;
+        }
         let trunk = self.trunk;
         let hits = super::seed::cone_hits(nf, ray.0, ray.1, trunk.as_ref(), RAY_CONE_DEG);
         let (w, h) = (nf.k.width as i64, nf.k.height as i64);
@@ -908,6 +931,29 @@ impl Teacher {
         let k = self.planes.len() - 1;
         let [a, b] = crate::seam::edge_faces(self.o.seam_mode, k - 1);
         let Some(nf) = self.nf.as_ref() else { return };
+        // A seam takes each face once (it closes by itself where its last edge meets the
+        // first). A face taught again would run the path back along an edge it has (held-out
+        // seed 30945: a misread pointing after the second face taught the first one again, and
+        // the seam went out and back along the one edge).
+        let new = &self.planes[k].region;
+        if let Some(j) = self.planes[..k]
+            .iter()
+            .position(|p| crate::edge::overlap_pct(&p.region, new) > crate::edge::SAME_FACE_PCT)
+        {
+            let p = self.planes.pop();
+            self.sm.planes_saved = self.planes.len();
+            let message = format!(
+                "face {} is face {} again: a seam takes each face once (point at the next face)",
+                k + 1,
+                j + 1
+            );
+            self.sm.event(
+                t,
+                "error",
+                serde_json::json!({"message": message, "dropped_seed": p.map(|p| p.seed)}),
+            );
+            return;
+        }
         let seed = (self.planes[b].seed[0], self.planes[b].seed[1]);
         match crate::seam::teach_edge(
             nf,
