@@ -28,7 +28,7 @@ pub enum Outcome {
     SeedInvalid,
     /// Both planes were saved, but the edge or the path was rejected.
     EdgeRejected,
-    /// A saved plane is not the face pointed at (more than 10° or 2 cm off).
+    /// A saved plane is none of the faces taught (more than 10° or 2 cm off the nearest).
     WrongPlane,
     /// The path exists on the right planes, but a corner is off by more than [`SUCCESS_MM`] or
     /// the segment runs backwards.
