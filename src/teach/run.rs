@@ -932,14 +932,17 @@ impl Teacher {
         let [a, b] = crate::seam::edge_faces(self.o.seam_mode, k - 1);
         let Some(nf) = self.nf.as_ref() else { return };
         // A seam takes each face once (it closes by itself where its last edge meets the
-        // first). A face taught again would run the path back along an edge it has (held-out
-        // seed 30945: a misread pointing after the second face taught the first one again, and
-        // the seam went out and back along the one edge).
+        // first), but for the face its next edge is taken with, which pointed at again teaches
+        // an outline edge along its silhouette (`seam::teach_edge`). Another face taught again
+        // would run the path back along an edge it has (held-out seed 30945: a misread
+        // pointing after the second face taught the first one again, and the seam went out and
+        // back along the one edge).
         let new = &self.planes[k].region;
-        if let Some(j) = self.planes[..k]
-            .iter()
-            .position(|p| crate::edge::overlap_pct(&p.region, new) > crate::edge::SAME_FACE_PCT)
-        {
+        let same = |r: &Region| crate::edge::overlap_pct(r, new) > crate::edge::SAME_FACE_PCT;
+        let again = (!same(&self.planes[a].region))
+            .then(|| self.planes[..k].iter().position(|p| same(&p.region)))
+            .flatten();
+        if let Some(j) = again {
             let p = self.planes.pop();
             self.sm.planes_saved = self.planes.len();
             let message = format!(
