@@ -52,14 +52,19 @@ fn real_boxes_edges_and_ends_stay_within_bounds() {
 
 /// Teaches the randomized scene of `seed` end to end (rendered, hands found with the learned
 /// background, seeds chosen, planes grown, edge, path) and checks it against the truth.
-fn teaches(seed: u64, sensor: &str, style: &str) {
-    let c = run_one(seed, None).unwrap();
-    // The draw is what the test is named for (a changed randomizer redraws the seed).
+/// The draw is what a test is named for (a changed randomizer redraws the seed).
+fn assert_draw(c: &pointpath::eval::teach::Case, sensor: &str, style: &str) {
     assert_eq!(
         (c.sensor, c.style),
         (sensor, style),
-        "seed {seed} draws another scene now"
+        "seed {} draws another scene now",
+        c.seed
     );
+}
+
+fn teaches(seed: u64, sensor: &str, style: &str) {
+    let c = run_one(seed, None).unwrap();
+    assert_draw(&c, sensor, style);
     assert_eq!(
         c.outcome,
         Outcome::Success,
@@ -535,11 +540,7 @@ fn a_broad_operators_chest_is_never_the_first_face() {
 #[test]
 fn an_edge_whose_end_runs_into_missing_depth_writes_no_path() {
     let c = run_one(180, None).unwrap();
-    assert_eq!(
-        (c.sensor, c.style),
-        ("contact_holes", "hover"),
-        "seed 180 draws another scene now"
-    );
+    assert_draw(&c, "contact_holes", "hover");
     assert_eq!(
         c.outcome,
         Outcome::EdgeRejected,
@@ -610,11 +611,7 @@ fn a_forearm_cut_off_by_the_workpiece_is_no_pointing_finger() {
 #[test]
 fn a_first_face_pointed_at_from_far_does_not_pull_the_second_beside_it() {
     let c = run_one(30724, None).unwrap();
-    assert_eq!(
-        (c.sensor, c.style),
-        ("structured_light", "hover"),
-        "seed 30724 draws another scene now"
-    );
+    assert_draw(&c, "structured_light", "hover");
     assert_ne!(
         c.outcome,
         Outcome::WrongPlane,
@@ -641,11 +638,7 @@ fn a_first_face_pointed_at_from_far_does_not_pull_the_second_beside_it() {
 #[test]
 fn a_face_taught_again_is_not_a_seams_next_face() {
     let (c, r) = pointpath::eval::teach::run_one_with_result(30945, None).unwrap();
-    assert_eq!(
-        (c.sensor, c.style),
-        ("structured_light", "hover"),
-        "seed 30945 draws another scene now"
-    );
+    assert_draw(&c, "structured_light", "hover");
     assert!(
         r.events.iter().any(|e| e.kind == "error"
             && e.detail["message"]

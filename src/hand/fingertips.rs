@@ -1002,19 +1002,7 @@ fn reaching_tips(
     // is not reaching lies within the depth a finger gains over the pixels between them. What
     // the mask took in beyond an occluding edge (held-out seed 30849: the top edge of a box in
     // front of a raised fist's forearm, 18 cm nearer than the arm's last pixels) jumps more.
-    let depth =
-        |j: usize| frame.depth[(roi.y0 + j / roi.w) * w + roi.x0 + j % roi.w] as f64 / 1000.0;
-    let continues_hand = |j: usize| {
-        let (z, step) = (depth(j), away_step_m(depth(j)));
-        neighbours_within(roi, j, AWAY_GAP_PX).any(|i| {
-            let (dx, dy) = (
-                (i % roi.w).abs_diff(j % roi.w) as f64,
-                (i / roi.w).abs_diff(j / roi.w) as f64,
-            );
-            let zi = depth(i);
-            sh.mask[i] && far[i].is_nan() && zi > 0.0 && (zi - z).abs() <= step * dx.hypot(dy)
-        })
-    };
+    let continues_hand = |j: usize| continues_mask(frame, k, sh, j, |i| far[i].is_nan());
     // Group the reaching pixels; each group's farthest pixel is a tip.
     let mut seen = vec![false; far.len()];
     let mut tips = Vec::new();
@@ -1140,6 +1128,32 @@ pub const AWAY_JOIN_PX: i64 = 2;
 /// one pixel from it, read `point` in 14 of 120 fist frames without this rule, 11 with it.
 pub const AWAY_GAP_PX: i64 = 3;
 
+/// True when a mask pixel within [`AWAY_GAP_PX`] of ROI pixel `j` (among those `counts`)
+/// continues `j`'s depth: it differs by at most [`away_step_m`] per pixel between them, the
+/// depth a finger gains along itself. Flying pixels mixed from a hand and what lies behind it,
+/// and what the mask takes in beyond an occluding edge, jump more.
+fn continues_mask(
+    frame: &Frame,
+    k: &Intrinsics,
+    sh: &Shape,
+    j: usize,
+    counts: impl Fn(usize) -> bool,
+) -> bool {
+    let (roi, w) = (sh.roi, k.width as usize);
+    let depth =
+        |j: usize| frame.depth[(roi.y0 + j / roi.w) * w + roi.x0 + j % roi.w] as f64 / 1000.0;
+    let z = depth(j);
+    let step = away_step_m(z);
+    neighbours_within(roi, j, AWAY_GAP_PX).any(|i| {
+        let (dx, dy) = (
+            (i % roi.w).abs_diff(j % roi.w) as f64,
+            (i / roi.w).abs_diff(j / roi.w) as f64,
+        );
+        let zi = depth(i);
+        sh.mask[i] && counts(i) && zi > 0.0 && (zi - z).abs() <= step * dx.hypot(dy)
+    })
+}
+
 /// Fingers that point away from the camera (onto a bench or a face farther than the hand),
 /// where the hand's depth band stops before them and k-curvature cannot see them: groups of
 /// the pixels the band's back limit cut (`cut`: valid, in front of any background, behind the
@@ -1193,20 +1207,6 @@ fn away_tips(
     if !cand.contains(&true) {
         return (Vec::new(), Vec::new());
     }
-    // A finger's pixels continue the hand's in depth: a mask pixel within AWAY_GAP_PX lies
-    // within the depth a finger gains over the pixels between them (a flying pixel mixed from
-    // a fist and what lies behind it jumps more).
-    let continues_mask = |j: usize, z: f64| {
-        let step = away_step_m(z);
-        neighbours_within(roi, j, AWAY_GAP_PX).any(|i| {
-            let (dx, dy) = (
-                (i % roi.w).abs_diff(j % roi.w) as f64,
-                (i / roi.w).abs_diff(j / roi.w) as f64,
-            );
-            let zi = depth(i);
-            sh.mask[i] && zi > 0.0 && (zi - z).abs() <= step * dx.hypot(dy)
-        })
-    };
     let (mut seen, mut tips, mut pixels) = (vec![false; n], Vec::new(), Vec::new());
     for start in 0..n {
         if !cand[start] || seen[start] {
@@ -1221,7 +1221,7 @@ fn away_tips(
             let (x, y) = ((j % roi.w) as i64, (j / roi.w) as i64);
             border |= x == 0 || y == 0 || x as usize + 1 == roi.w || y as usize + 1 == roi.h;
             let z = depth(j);
-            touches = touches || continues_mask(j, z);
+            touches = touches || continues_mask(frame, k, sh, j, |_| true);
             area += (z / k.fx) * (z / k.fy);
             for i in neighbours_within(roi, j, AWAY_JOIN_PX) {
                 if !cut[i] || (depth(i) - z).abs() > AWAY_STEP_M {
