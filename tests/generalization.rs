@@ -353,6 +353,22 @@ fn a_first_face_taken_beside_the_one_pointed_at_gives_way_to_its_other_candidate
     assert!(e.iter().all(|e| *e < SUCCESS_MM), "corners {e:?} mm");
 }
 
+// A finger hovering at 1.5 m and pointing away from the camera: its pixels lie behind the
+// hand's depth band (`away_tips`), outside the hand's mask, so its axis was fitted to the palm's
+// pixels beside the tip (or not at all, and the ray ran palm → tip, 10–15° off), and the
+// flying pixels behind its end put the tip 5 cm too deep. Tuning seed 154 (random flying
+// pixels): the second ray 13° off met the operator's body ("seed … is on the operator's
+// body"); seed 159 (contact holes): the first ray 12° off met the flange above the web, and
+// both seeds grew the flange ("the same plane"). Now the finger's axis takes its away pixels
+// in (`finger_points`), is the RANSAC line of its points (`hand::ray::finger_axis`), a hold's
+// ray and tip are its fitted frames' where five or more fitted (`teach::steady_tip`), and an
+// away tip is read at its group's median depth (`AWAY_MEDIAN_PX`). Both teach.
+#[test]
+fn a_distant_finger_pointing_away_aims_along_its_own_axis() {
+    teaches(154, "random_flying", "hover");
+    teaches(159, "contact_holes", "hover");
+}
+
 // Tuning seed 60 (hover, footprint): the second pointing hovers 21 cm from a face seen at a
 // grazing angle, and its mean ray, 3.7° off the spot pointed at, meets the first face 13 px
 // below it ("both seeds grew the same plane"). Within the ray's uncertainty cone

@@ -236,7 +236,7 @@ fn the_confirmed_ray_is_the_holds_mean_direction_not_one_frames() {
         // The tips themselves jitter by 2 mm; the medoid tip is one of them.
         let t = tip + nalgebra::Vector3::new(rng.normal(), rng.normal(), rng.normal()) * 0.002;
         let from = t - d.normalize() * 0.05;
-        tips.push_back(([0.0, 0.0], [t.x, t.y, t.z], [from.x, from.y, from.z]));
+        tips.push_back(([0.0, 0.0], [t.x, t.y, t.z], [from.x, from.y, from.z], true));
     }
     // The medoid frame is the one the old rule took whole; make it one 5° off to show the gain.
     let (_, mt, _) = pointpath::teach::steady_tip(&tips).unwrap();
@@ -252,6 +252,52 @@ fn the_confirmed_ray_is_the_holds_mean_direction_not_one_frames() {
     assert!(
         one > 4.5,
         "the medoid frame alone is {one:.2}° off: the test measures nothing"
+    );
+}
+
+/// A hold of 20 pointing frames at a distant hand: 14 palm fallbacks (no finger axis fitted:
+/// palm → tip, all 12° off the same way, ±2°) and 6 fitted finger axes scattered by 3° about the
+/// truth (tuning seed 154 hovering at 1.5 m: 200 of 224 pointing frames fell back, 21° median
+/// off). The confirmed ray is the fitted frames' mean, within 4° of the truth (6 frames: σ 1.2°
+/// per axis, 4° is about 3σ of the radial error), not the fallbacks' 12°.
+#[test]
+fn the_confirmed_ray_follows_the_fitted_finger_axes_not_the_palm_fallbacks() {
+    let mut rng = pointpath::rng::Rng::new(&[22]);
+    let truth = nalgebra::Vector3::new(0.2, 0.6, 0.75).normalize();
+    let e1 = truth.cross(&nalgebra::Vector3::x()).normalize();
+    let e2 = truth.cross(&e1);
+    let tip = nalgebra::Vector3::new(-0.46, 0.0, 1.5);
+    let angle = |a: nalgebra::Vector3<f64>| a.normalize().dot(&truth).clamp(-1.0, 1.0).acos();
+    let mut tips = std::collections::VecDeque::new();
+    for i in 0..20 {
+        let fitted = i % 3 == 1 && i < 18;
+        let d = if fitted {
+            let s = 3f64.to_radians();
+            truth + e1 * rng.normal() * s + e2 * rng.normal() * s
+        } else {
+            let s = 2f64.to_radians();
+            truth + e1 * 12f64.to_radians().tan() + e2 * rng.normal() * s
+        };
+        let t = tip + nalgebra::Vector3::new(rng.normal(), rng.normal(), rng.normal()) * 0.002;
+        let from = t - d.normalize() * 0.1;
+        tips.push_back((
+            [0.0, 0.0],
+            [t.x, t.y, t.z],
+            [from.x, from.y, from.z],
+            fitted,
+        ));
+    }
+    assert_eq!(tips.iter().filter(|t| t.3).count(), 6);
+    let (_, t, f) = pointpath::teach::steady_tip(&tips).unwrap();
+    let got = angle(nalgebra::Vector3::from(t) - nalgebra::Vector3::from(f)).to_degrees();
+    assert!(got < 4.0, "the confirmed ray is {got:.2}° off");
+    // Without the axis flags the same frames give the fallbacks' direction: the test can fail.
+    let all: std::collections::VecDeque<_> = tips.iter().map(|t| (t.0, t.1, t.2, false)).collect();
+    let (_, t, f) = pointpath::teach::steady_tip(&all).unwrap();
+    let unflagged = angle(nalgebra::Vector3::from(t) - nalgebra::Vector3::from(f)).to_degrees();
+    assert!(
+        unflagged > 9.0,
+        "unflagged, the ray is {unflagged:.2}° off: the test measures nothing"
     );
 }
 

@@ -189,18 +189,17 @@ pub(super) fn analyse(
         da.total_cmp(&db)
     });
     // The ray along the finger's axis where it fits, from 10 cm behind the tip.
-    let ray_from = pointing
-        .and_then(|t| {
-            let pts = finger_points(frame, k, &sh, t.p);
-            ray::finger_axis(&pts, t.p, palm_p).map(|a| {
-                [
-                    t.p[0] - a[0] * 0.1,
-                    t.p[1] - a[1] * 0.1,
-                    t.p[2] - a[2] * 0.1,
-                ]
-            })
+    let axis = pointing.and_then(|t| {
+        let pts = finger_points(frame, k, &sh, t.p, &away_px);
+        ray::finger_axis(&pts, t.p, palm_p).map(|a| {
+            [
+                t.p[0] - a[0] * 0.1,
+                t.p[1] - a[1] * 0.1,
+                t.p[2] - a[2] * 0.1,
+            ]
         })
-        .unwrap_or(palm_p);
+    });
+    let ray_from = axis.unwrap_or(palm_p);
     let pointed_px =
         pointing.and_then(|t| ray::pointed_surface(frame, k, ray_from, t.p, zp + p.band_back_m));
     Some(HandDetection {
@@ -217,6 +216,7 @@ pub(super) fn analyse(
         pointing,
         pointed_px,
         ray_from,
+        axis_fitted: axis.is_some(),
         wrist_dir: wd,
         contour: sh
             .contour
@@ -552,10 +552,18 @@ fn fingertips(
     (tips, candidates)
 }
 
-/// The 3D points of the mask's pixels within [`ray::FINGER_AXIS_M`] of `tip` (searched in the
-/// image around the tip's projection).
-fn finger_points(frame: &Frame, k: &Intrinsics, sh: &Shape, tip: [f64; 3]) -> Vec<[f64; 3]> {
+/// The 3D points of the finger's pixels within [`ray::FINGER_AXIS_M`] of `tip`: the mask's
+/// (searched in the image around the tip's projection) and those of a finger pointing away
+/// (`away`, image indices), which lie behind the mask's depth band.
+fn finger_points(
+    frame: &Frame,
+    k: &Intrinsics,
+    sh: &Shape,
+    tip: [f64; 3],
+    away: &[u32],
+) -> Vec<[f64; 3]> {
     let roi = sh.roi;
+    let w = k.width as usize;
     let Some([u, v]) = k.project(tip) else {
         return Vec::new();
     };
@@ -569,12 +577,17 @@ fn finger_points(frame: &Frame, k: &Intrinsics, sh: &Shape, tip: [f64; 3]) -> Ve
         for x in (cx - r).max(0)..=(cx + r).min(roi.w as i64 - 1) {
             let j = y as usize * roi.w + x as usize;
             let (gx, gy) = (x as usize + roi.x0, y as usize + roi.y0);
-            let d = frame.depth[gy * k.width as usize + gx];
+            let d = frame.depth[gy * w + gx];
             if sh.mask[j] && d > 0 {
                 out.push(k.deproject(gx as f64, gy as f64, d as f64 / 1000.0));
             }
         }
     }
+    out.extend(away.iter().filter_map(|&i| {
+        let (gx, gy) = (i as usize % w, i as usize / w);
+        let d = frame.depth[i as usize];
+        (d > 0).then(|| k.deproject(gx as f64, gy as f64, d as f64 / 1000.0))
+    }));
     out
 }
 
@@ -1128,6 +1141,11 @@ pub const AWAY_JOIN_PX: i64 = 2;
 /// one pixel from it, read `point` in 14 of 120 fist frames without this rule, 11 with it.
 pub const AWAY_GAP_PX: i64 = 3;
 
+/// A finger pointing away is read at the median depth of its group's pixels within this many
+/// pixels (Chebyshev) of each: a 5 × 5 window holds a 2–3 px wide finger's end with the flying
+/// pixels beside it.
+pub const AWAY_MEDIAN_PX: i64 = 2;
+
 /// True when a mask pixel within [`AWAY_GAP_PX`] of ROI pixel `j` (among those `counts`)
 /// continues `j`'s depth: it differs by at most [`away_step_m`] per pixel between them, the
 /// depth a finger gains along itself. Flying pixels mixed from a hand and what lies behind it,
@@ -1244,10 +1262,25 @@ fn away_tips(
         if group.len() < 3 || border || spills || !touches || area > AWAY_MAX_AREA_M2 {
             continue;
         }
+        // Each pixel at the median depth of the group's pixels about it: the flying pixels
+        // mixed into a thin finger's silhouette lie behind it, and the farthest of them, taken
+        // as the tip, put it centimetres behind the finger's end (tuning seed 154, random
+        // flying pixels at 1.5 m: 5–6 cm, and its ray 20–30° off).
+        let members: std::collections::HashSet<usize> = group.iter().copied().collect();
+        let steady = |j: usize| {
+            let mut zs: Vec<f64> = neighbours_within(roi, j, AWAY_MEDIAN_PX)
+                .chain(std::iter::once(j))
+                .filter(|i| members.contains(i))
+                .map(depth)
+                .collect();
+            zs.sort_by(|a, b| a.total_cmp(b));
+            let z = zs[zs.len() / 2];
+            k.deproject((roi.x0 + j % roi.w) as f64, (roi.y0 + j / roi.w) as f64, z)
+        };
         let Some((dist, far, q)) = group
             .iter()
             .map(|&j| {
-                let q = point(j);
+                let q = steady(j);
                 (dist3(q, palm), j, q)
             })
             .max_by(|a, b| a.0.total_cmp(&b.0))

@@ -164,6 +164,8 @@ pub struct HandDetection {
     /// (the axis fitted to the finger's own pixels), or the palm centre where no axis fits. The
     /// ray runs from here through the tip.
     pub ray_from: [f64; 3],
+    /// Whether `ray_from` lies on the finger's fitted axis (else it is the palm centre).
+    pub axis_fitted: bool,
     /// Wrist → palm direction used by the cone filter (image, unit).
     pub wrist_dir: [f64; 2],
     /// For overlays: the contour (pixels) and the hull candidates kept/dropped.
@@ -204,6 +206,7 @@ impl HandDetection {
             raw,
             pointed_px: None,
             ray_from: [0.0, 0.0, 1.5],
+            axis_fitted: false,
             wrist_dir: [0.0, -1.0],
             contour: Vec::new(),
             candidates: Vec::new(),

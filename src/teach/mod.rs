@@ -491,7 +491,8 @@ impl StateMachine {
                     if self.tips.len() == TIP_HISTORY {
                         self.tips.pop_front();
                     }
-                    self.tips.push_back((tip.px, tip.p, h.ray_from));
+                    self.tips
+                        .push_back((tip.px, tip.p, h.ray_from, h.axis_fitted));
                 }
             }
         }
@@ -674,9 +675,10 @@ pub fn pointings_agree(
     (v(ta) - v(tb)).norm() <= max_m && v(da).dot(&v(db)) >= max_deg.to_radians().cos()
 }
 
-/// A pointing's frames, oldest first: each frame's fingertip pixel, its 3D tip and the ray's
-/// origin behind the tip (metres, camera frame).
-pub type PointingTips = std::collections::VecDeque<([f64; 2], [f64; 3], [f64; 3])>;
+/// A pointing's frames, oldest first: each frame's fingertip pixel, its 3D tip, the ray's
+/// origin behind the tip (metres, camera frame) and whether that origin lies on the finger's
+/// fitted axis (else it is the palm centre: [`crate::hand::HandDetection::axis_fitted`]).
+pub type PointingTips = std::collections::VecDeque<([f64; 2], [f64; 3], [f64; 3], bool)>;
 
 /// Pointing frames kept for the seed: the last 3 s of a hold at 30 frames/s (a hold is rarely
 /// longer: the randomized teach-ins point for 1.0–1.4 s).
@@ -694,19 +696,24 @@ pub const TIP_HISTORY: usize = 90;
 /// within [`RAY_AGREE_DEG`] of their medoid direction, not along that one frame's: a finger's
 /// axis fitted to one frame's pixels is off by 3–5° (median on randomized teach-ins; the noise of
 /// a few dozen finger pixels), the mean of a hold's frames by about 1°, and hovering 20 cm from a
-/// face seen at a grazing angle, 4° moves the ray's hit by centimetres along the face.
+/// face seen at a grazing angle, 4° moves the ray's hit by centimetres along the face. Where
+/// [`AXIS_FRAMES_MIN`] frames or more fitted the finger's axis, only those count, for the tip
+/// and the ray: the others' palm → tip direction is off the finger's by 10–15° all the same
+/// way, and where they are the majority their medoid is one of them (tuning seeds 149 and 154,
+/// hovering at 1.5 m: 12 and 21° median off, the seed on the wrong face and on the operator's
+/// body); and a fist's false tips (a knuckle, the torso behind it), which fit no finger's axis,
+/// were the majority of seed 154's first hold as the hand closed for a second before `fist`
+/// was published.
 pub fn steady_tip(tips: &PointingTips) -> Option<([f64; 2], [f64; 3], [f64; 3])> {
     let v = |a: [f64; 3]| nalgebra::Vector3::from(a);
-    let cost = |t: &([f64; 2], [f64; 3], [f64; 3])| {
+    let cost = |t: &([f64; 2], [f64; 3], [f64; 3], bool)| {
         tips.iter().map(|u| (v(t.1) - v(u.1)).norm()).sum::<f64>()
     };
-    let (px, tip, from) = tips
-        .iter()
-        .copied()
-        .min_by(|a, b| cost(a).total_cmp(&cost(b)))?;
+    let fitted = tips.iter().filter(|t| t.3).count() >= AXIS_FRAMES_MIN;
+    let pool = || tips.iter().filter(move |t| t.3 || !fitted);
+    let (px, tip, from, _) = pool().copied().min_by(|a, b| cost(a).total_cmp(&cost(b)))?;
     let len = (v(tip) - v(from)).norm();
-    let dirs: Vec<nalgebra::Vector3<f64>> = tips
-        .iter()
+    let dirs: Vec<nalgebra::Vector3<f64>> = pool()
         .filter_map(|t| (v(t.1) - v(t.2)).try_normalize(1e-4))
         .collect();
     let spread = |d: &nalgebra::Vector3<f64>| dirs.iter().map(|e| 1.0 - d.dot(e)).sum::<f64>();
@@ -723,6 +730,11 @@ pub fn steady_tip(tips: &PointingTips) -> Option<([f64; 2], [f64; 3], [f64; 3])>
     let from = v(tip) - mean * len;
     Some((px, tip, [from.x, from.y, from.z]))
 }
+
+/// A hold's frames whose finger axis fitted set its ray when there are at least this many
+/// ([`steady_tip`]): a sixth of a second at 30 frames/s, whose mean is still within about 2° of
+/// the finger's (3–5° per frame).
+pub const AXIS_FRAMES_MIN: usize = 5;
 
 /// Pointing directions further than this from a hold's medoid direction are outliers (a frame
 /// whose finger axis did not fit and fell back to the palm centre, 10–15° off; a curling
