@@ -552,16 +552,27 @@ fn a_broad_operators_chest_is_never_the_first_face() {
 // pixels beside the line ran into the holes 13 cm before the two regions stopped touching
 // along it, and the path covered 7 cm of the 44 cm edge, one corner 367 mm off. An end that
 // only runs out of depth well short of where the faces still meet is not seen, and no path is
-// written (`edge::END_UNSEEN_MAX_PX`).
+// written (`edge::END_UNSEEN_MAX_PX`). Since 5c67e89 (the finger's own axis) the first ray
+// meets the part's top, not the bench beside it (no shared boundary before), and the edge's
+// ends are seen: 11.4 and 5.3 mm off, an `inaccurate` path. Either way no end may lie farther
+// off than the rule lets an unseen end run short: END_UNSEEN_MAX_PX, plus the pixel the end
+// lies in, at 11 mm a pixel along this line (its 45 cm span 40 px, 2.1–2.5 m away): 44 mm,
+// which the 367 mm end fails.
 #[test]
-fn an_edge_whose_end_runs_into_missing_depth_writes_no_path() {
+fn an_edge_whose_end_runs_into_missing_depth_writes_no_path_far_off() {
     let c = run_one(180, None).unwrap();
     assert_draw(&c, "contact_holes", "hover");
-    assert_eq!(
+    if c.outcome == Outcome::EdgeRejected {
+        return;
+    }
+    let bound = (pointpath::edge::END_UNSEEN_MAX_PX + 1.0) * 11.0;
+    let Some(e) = c.errors_mm else {
+        panic!("{:?} without a path ({:?})", c.outcome, c.detail);
+    };
+    assert!(
+        e.iter().all(|e| e.is_finite() && *e <= bound),
+        "{:?}: corners {e:?} mm, over {bound} mm ({:?})",
         c.outcome,
-        Outcome::EdgeRejected,
-        "{:?} {:?}",
-        c.errors_mm,
         c.detail
     );
 }
