@@ -685,3 +685,48 @@ fn a_face_taught_again_is_not_a_seams_next_face() {
     let e = c.errors_mm.unwrap();
     assert!(e[0] < SUCCESS_MM, "the start {e:?} mm");
 }
+
+// A finger hovering a few centimetres before the face it points at, behind the hand: its
+// pixels lie behind the hand's depth band (`away_tips`) and join that face at its end, so the
+// group ran on past a finger's reach and area and was no finger; the pointing read `fist`
+// (tuning seed 90, flying pixels removed; seed 57, structured light: no gesture). The finger is
+// now the narrow part of the group from the hand on (`narrow_from_base`). Both teach.
+#[test]
+fn a_finger_hovering_just_before_a_face_behind_the_hand_still_points() {
+    teaches(90, "flying_removed", "hover");
+    teaches(57, "structured_light", "hover");
+}
+
+// A thin finger at 1.8–1.9 m among random flying pixels (tuning seed 96) read `point` and
+// `fist` in turn, never five points in a row, and no pointing was published (no gesture). Its
+// flying pixels are now mended from a 2 px radius on (`THIN_FINGER_PX`, was 1.5), a 2D tip
+// nearer the arm's joint than the palm (the forearm cut from the body behind it) is no finger,
+// and `point` gets the fist's slack among fists (`Debouncer`). Its first pointing also lives
+// through a 14-frame loss of SpineMid. Seed 296 (random flying, 2 m) likewise.
+#[test]
+fn a_thin_distant_finger_read_point_and_fist_in_turn_is_taught() {
+    teaches(96, "random_flying", "hover");
+    teaches(296, "random_flying", "hover");
+}
+
+// A hand bent down at the wrist, its finger pointing away at a face below: the fingertip lies
+// across the forearm and only 0.3–3.9 cm farther from the elbow than the palm centre (tuning
+// seed 259, structured light), short of the 3 cm a fingertip needed (`BEYOND_PALM_M`); most of
+// the second pointing read `fist`. A finger pointing away needs 1 cm now
+// (`AWAY_BEYOND_PALM_M`).
+#[test]
+fn a_finger_pointing_down_from_a_bent_wrist_points_away() {
+    teaches(259, "structured_light", "hover");
+}
+
+// The hand joint lost for 12 frames during the first pointing (tuning seed 188), then read
+// below the navel for two frames by the gate's first, unfiltered readings (the hand in truth
+// raised): the pause those frames extended forgot the pointing, and the confirming fist saved
+// nothing. Now they keep it (`Gate::settling`). And the idle hand's fist read `point` now and
+// then: with the slack, it took over from the confirming hand (tuning seed 273); the hand
+// selector's debouncers wait for five in a row (`Debouncer::strict`).
+#[test]
+fn a_pointing_survives_a_joint_coming_back_low_and_an_idle_hands_misreads() {
+    teaches(188, "footprint", "hover");
+    teaches(273, "random_flying", "hover");
+}

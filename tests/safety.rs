@@ -195,6 +195,30 @@ fn a_tracking_hiccup_keeps_the_pointing_but_a_dropped_hand_or_a_long_loss_does_n
 }
 
 #[test]
+fn a_hand_read_low_as_its_joint_comes_back_keeps_the_pointing_but_a_real_drop_does_not() {
+    // Tuning seed 188: the hand joint returned from a loss and its first two unfiltered
+    // readings were below the navel (the hand in truth raised); the pause they extended forgot
+    // the pointing, and its confirming fist saved nothing.
+    let run = |low: usize| {
+        let mut sm = StateMachine::new(TeachParams::default());
+        let mut i = 0;
+        let (up, down) = (body(true, &[]), body(false, &[]));
+        let lost = body(true, &[("HandRight", TrackingState::NotTracked)]);
+        let mut a = feed(&mut sm, &mut i, 14, Some(&up), Gesture::Point);
+        a.extend(feed(&mut sm, &mut i, 8, Some(&lost), Gesture::Point));
+        a.extend(feed(&mut sm, &mut i, low, Some(&down), Gesture::Point));
+        a.extend(feed(&mut sm, &mut i, 14, Some(&up), Gesture::Fist));
+        a
+    };
+    let a = run(2);
+    assert!(matches!(a.as_slice(), [Action::SavePlane { .. }]), "{a:?}");
+    // Hands below the navel for as long as the gate's median takes to fill: the operator's
+    // own pause, which forgets the pointing.
+    let a = run(pointpath::teach::GATE_MEDIAN_FRAMES + 1);
+    assert!(a.is_empty(), "a real drop: {a:?}");
+}
+
+#[test]
 fn the_gate_ignores_a_one_frame_dip_of_a_jittering_hand_but_pauses_on_a_real_drop() {
     let mut sm = StateMachine::new(TeachParams::default());
     let mut i = 0;

@@ -98,8 +98,8 @@ pub(super) fn analyse(
     if mask.iter().filter(|&&m| m).count() < 30 {
         return None;
     }
-    // A flying pixel cuts a finger only where it is a few pixels wide: its radius under 1.5 px
-    // (beyond about 2 m for a Kinect v2), at the mask's median depth.
+    // A flying pixel cuts a finger only where it is a few pixels wide: its radius under
+    // [`THIN_FINGER_PX`] at the mask's median depth.
     let thin = |_: &&[bool]| {
         let w = k.width as usize;
         let mut zs: Vec<u16> = (0..roi.w * roi.h)
@@ -110,7 +110,7 @@ pub(super) fn analyse(
         let mid = zs.len() / 2;
         !zs.is_empty() && {
             let z = *zs.select_nth_unstable(mid).1;
-            p.finger_radius_m * k.fx / (z as f64 / 1000.0) < 1.5
+            p.finger_radius_m * k.fx / (z as f64 / 1000.0) < THIN_FINGER_PX
         }
     };
     let cut_thin = cut.filter(thin);
@@ -173,8 +173,11 @@ pub(super) fn analyse(
     // Skeleton-free blobs keep the paper's 2D tips: their palm circle, cut around the nearest
     // extremity, is not anchored to a hand joint and can be too large for a reach in radii.
     if anchor.is_some() {
-        tips.retain(|t| reach(t) >= (p.min_tip_reach_radii * r3).max(MIN_TIP_REACH_M));
         let joint = joint.map(|(_, j)| j);
+        // Nor is a tip that lies nearer the arm's joint than the palm centre: the wrist side of
+        // the hand, where the background model has cut the forearm from the body behind it.
+        let ahead = |t: &Tip| joint.is_none_or(|j| dist3(t.p, j) >= dist3(palm_p, j));
+        tips.retain(|t| reach(t) >= (p.min_tip_reach_radii * r3).max(MIN_TIP_REACH_M) && ahead(t));
         if tips.is_empty() {
             tips = reaching_tips(frame, k, p, &sh, palm_p, zp, (&pc, wd), (arm3, joint));
         }
@@ -687,6 +690,44 @@ pub(super) fn tip_3d(
 mod tests {
     use super::*;
 
+    /// A 96 × 96 frame (the whole ROI) of a palm disc at 1 m (radius 10 px at (48, 48), in the
+    /// mask) and the pixels `more(x, y)` gives a depth (metres): in the mask too when `in_mask`,
+    /// else the band's cut. The intrinsics, frame, ROI, mask and cut.
+    fn disc_frame(
+        more: impl Fn(usize, usize) -> Option<f64>,
+        in_mask: bool,
+    ) -> (Intrinsics, Frame, Roi, Vec<bool>, Vec<bool>) {
+        let k = Intrinsics::centred(96, 96, 365.456);
+        let (w, h) = (96usize, 96usize);
+        let mut depth = vec![0u16; w * h];
+        let (mut mask, mut cut) = (vec![false; w * h], vec![false; w * h]);
+        for y in 0..h {
+            for x in 0..w {
+                let i = y * w + x;
+                if (x as f64 - 48.0).hypot(y as f64 - 48.0) <= 10.0 {
+                    depth[i] = 1000;
+                    mask[i] = true;
+                } else if let Some(z) = more(x, y) {
+                    depth[i] = (z * 1000.0).round() as u16;
+                    if in_mask {
+                        mask[i] = true;
+                    } else {
+                        cut[i] = true;
+                    }
+                }
+            }
+        }
+        let frame = Frame {
+            index: 0,
+            t_ms: 0.0,
+            width: w as u32,
+            height: h as u32,
+            depth,
+            bodies: Vec::new(),
+        };
+        (k, frame, Roi { x0: 0, y0: 0, w, h }, mask, cut)
+    }
+
     /// Reaching tips of a palm disc at 1 m (radius 10 px at (48, 48)) with a strip running off
     /// it along +x to column `end`, coming toward the camera from 0.96 m at column 58 to `near`
     /// m at `end`; with the palm centre's 3D point.
@@ -714,31 +755,10 @@ mod tests {
         rows: &[std::ops::RangeInclusive<usize>],
         z: impl Fn(usize) -> f64,
     ) -> (Vec<Tip>, [f64; 3]) {
-        let k = Intrinsics::centred(96, 96, 365.456);
-        let (w, h) = (96usize, 96usize);
-        let mut depth = vec![0u16; w * h];
-        let mut mask = vec![false; w * h];
-        for y in 0..h {
-            for x in 0..w {
-                let i = y * w + x;
-                if (x as f64 - 48.0).hypot(y as f64 - 48.0) <= 10.0 {
-                    depth[i] = 1000;
-                    mask[i] = true;
-                } else if (58..=end).contains(&x) && rows.iter().any(|r| r.contains(&y)) {
-                    depth[i] = (z(x) * 1000.0).round() as u16;
-                    mask[i] = true;
-                }
-            }
-        }
-        let frame = Frame {
-            index: 0,
-            t_ms: 0.0,
-            width: w as u32,
-            height: h as u32,
-            depth,
-            bodies: Vec::new(),
+        let strips = |x: usize, y: usize| {
+            ((58..=end).contains(&x) && rows.iter().any(|r| r.contains(&y))).then(|| z(x))
         };
-        let roi = Roi { x0: 0, y0: 0, w, h };
+        let (k, frame, roi, mask, _) = disc_frame(strips, true);
         let sh = Shape {
             roi: &roi,
             mask: &mask,
@@ -778,6 +798,63 @@ mod tests {
         // The same strip going on to 22 cm from the palm centre (a bench's patch beside the hand).
         let (patch, _) = reaching_strip(90, 0.80);
         assert!(patch.is_empty(), "{patch:?}");
+    }
+
+    /// The tips [`away_tips`] finds for a palm disc at 1 m (radius 10 px at (48, 48), the mask)
+    /// and the deeper pixels `behind(x, y)` (metres, `None`: no depth), all of them the band's
+    /// cut; with the palm's point.
+    fn away_from(behind: impl Fn(usize, usize) -> Option<f64>) -> (Vec<Tip>, [f64; 3]) {
+        let (k, frame, roi, mask, cut) = disc_frame(behind, false);
+        let sh = Shape {
+            roi: &roi,
+            mask: &mask,
+            contour: Vec::new(),
+            cut: Some(&cut),
+        };
+        let palm = k.deproject(48.0, 48.0, 1.0);
+        let p = HandParams::default();
+        let r3 = 10.0 / k.fx;
+        let (tips, _) = away_tips(&frame, &k, &p, &sh, palm, 1.0, r3, (None, None));
+        (tips, palm)
+    }
+
+    /// A finger 3 px across pointing away along +x: from 1.005 m beside the palm (column 59) to
+    /// 1.12 m at column 80.
+    fn finger_away(x: usize, y: usize) -> Option<f64> {
+        ((59..=80).contains(&x) && (47..=49).contains(&y))
+            .then(|| 1.005 + 0.115 * (x - 59) as f64 / 21.0)
+    }
+
+    #[test]
+    fn a_finger_hovering_before_a_face_is_the_narrow_part_of_what_joins_it() {
+        let (alone, palm) = away_from(finger_away);
+        assert_eq!(alone.len(), 1, "{alone:?}");
+        assert!((alone[0].px[0] - 80.0).abs() <= 1.0, "{alone:?}");
+        // The finger's end 1.5 cm before a face 37 px tall that runs on past the hand's reach
+        // (and to the ROI's border): the group is finger and face, and the finger is its
+        // narrow part from the hand on.
+        let face = |x: usize, y: usize| {
+            finger_away(x, y)
+                .or(((81..=95).contains(&x) && (30..=66).contains(&y)).then_some(1.135))
+        };
+        let (tips, _) = away_from(face);
+        assert_eq!(tips.len(), 1, "{tips:?}");
+        let t = tips[0];
+        assert!(
+            (78.0..=83.0).contains(&t.px[0]) && (44.0..=52.0).contains(&t.px[1]),
+            "the tip is the finger's end, not the face's far side: {t:?}"
+        );
+        // At most the face's first front past the finger's end: its 2 px and the 1.5 cm gap.
+        assert!(dist3(t.p, alone[0].p) < 0.03, "{t:?} vs {:?}", alone[0]);
+        assert!(dist3(t.p, palm) < AWAY_EXTENT_M);
+        // A surface behind the hand joining it along a long boundary (a torso behind a fist)
+        // is wide from its first front: no finger.
+        let torso = |x: usize, y: usize| {
+            ((59..=95).contains(&x) && (20..=76).contains(&y))
+                .then(|| 1.0 + 0.004 * (x - 58) as f64)
+        };
+        let (none, _) = away_from(torso);
+        assert!(none.is_empty(), "{none:?}");
     }
 
     /// One finger reaches toward the camera: a strip 3 px (8 mm at 1 m) across the forearm is
@@ -908,6 +985,12 @@ pub const MIN_REACH_M: f64 = 0.09;
 /// A finger that k-curvature cannot see points toward the camera: its reaching pixels lie at
 /// least this much nearer than the palm's surface, metres.
 pub const REACH_NEARER_M: f64 = 0.03;
+
+/// A finger is thin enough for its flying pixels to be mended ([`repair`]) when its radius is
+/// under this many pixels at the hand's median depth: beyond about 1.5 m for a Kinect v2 and an
+/// 8 mm finger. At 1.5 px (2 m) a hovering finger at 1.76 m (tuning seed 96, random flying
+/// pixels) read `point` in 10 of 35 frames and was never published; at 2 px, in 23 of 35.
+pub const THIN_FINGER_PX: f64 = 2.0;
 
 /// A fingertip lies at least this much farther from the arm's joint than the palm centre does,
 /// metres: a fingertip of a hand bent 90° at the wrist lies about 5 cm farther from the elbow
@@ -1097,8 +1180,17 @@ pub const AWAY_EXTENT_M: f64 = crate::hand::HAND_EXTENT_M + AWAY_PALM_ERROR_M;
 /// 14–21 cm from the palm's point and up to 17 cm behind it).
 pub const AWAY_PALM_ERROR_M: f64 = 0.03;
 
-/// ... and its far end at least this much deeper than the palm's surface, metres: a finger
-/// pointing away from the camera by 30° or more from the image plane, 8 cm long or more.
+/// A finger pointing away ends at least this much farther from the arm's joint than the palm
+/// centre, metres (a 2D tip: farther at all). A finger pointing down from a hand bent 90° at the wrist
+/// lies across the forearm: 9–10 cm across it from the palm centre add only 1–2 cm to the
+/// distance from an elbow 30 cm away (tuning seed 259, hovering: 0.3–3.9 cm over a hold), and
+/// [`BEYOND_PALM_M`] left most of that hold a fist. A torso or an arm behind a fist lies nearer
+/// the joint than the palm, or off the cone.
+pub const AWAY_BEYOND_PALM_M: f64 = 0.01;
+
+/// A finger pointing away has its far end at least this much deeper than the palm's surface,
+/// metres: a finger pointing away from the camera by 30° or more from the image plane, 8 cm
+/// long or more.
 pub const AWAY_DEEPER_MIN_M: f64 = 0.04;
 
 /// Neighbouring pixels of one finger differ in depth by at most this, metres: a finger of
@@ -1172,6 +1264,52 @@ fn continues_mask(
     })
 }
 
+/// A finger is at most this wide, metres, where [`narrow_from_base`] measures it: a finger of
+/// radius 7–10 mm (the randomizer's range) with a mixed pixel on each side at 2 m (1.1 cm), and
+/// the √2 a diagonal finger's fronts gain; a face a finger joins is wider two fronts on.
+pub const AWAY_FINGER_WIDTH_M: f64 = 0.04;
+
+/// The part of a group of pixels behind the hand that is a finger: the fronts of a
+/// breadth-first walk from the pixels that continue the hand's mask (`base`), over the group's
+/// own joins, up to the first front wider than [`AWAY_FINGER_WIDTH_M`] (a front's width is its
+/// pixels' footprint over the [`AWAY_JOIN_PX`] a front is thick). Empty when the first front
+/// after the base is already that wide (a torso or a bench behind a fist).
+fn narrow_from_base(
+    group: &[usize],
+    base: &[usize],
+    roi: &Roi,
+    k: &Intrinsics,
+    depth: impl Fn(usize) -> f64,
+    joins: impl Fn(usize, usize) -> bool,
+) -> Vec<usize> {
+    let members: std::collections::HashSet<usize> = group.iter().copied().collect();
+    let mut seen: std::collections::HashSet<usize> = base.iter().copied().collect();
+    let (mut kept, mut front) = (base.to_vec(), base.to_vec());
+    loop {
+        let mut next = Vec::new();
+        for &j in &front {
+            for i in neighbours_within(roi, j, AWAY_JOIN_PX) {
+                if members.contains(&i) && joins(j, i) && seen.insert(i) {
+                    next.push(i);
+                }
+            }
+        }
+        if next.is_empty() {
+            return kept;
+        }
+        let width: f64 = next.iter().map(|&j| depth(j) / k.fx).sum::<f64>() / AWAY_JOIN_PX as f64;
+        if width > AWAY_FINGER_WIDTH_M {
+            return if kept.len() == base.len() {
+                Vec::new()
+            } else {
+                kept
+            };
+        }
+        kept.extend(&next);
+        front = next;
+    }
+}
+
 /// Fingers that point away from the camera (onto a bench or a face farther than the hand),
 /// where the hand's depth band stops before them and k-curvature cannot see them: groups of
 /// the pixels the band's back limit cut (`cut`: valid, in front of any background, behind the
@@ -1182,7 +1320,8 @@ fn continues_mask(
 /// ([`AWAY_MAX_AREA_M2`]) and end where a finger does (not a surface that runs on past those
 /// limits: [`AWAY_SPILL_SHARE`]), and whose far end is at least [`AWAY_DEEPER_MIN_M`] deeper
 /// than the palm, reaches as far from the palm centre as a 2D fingertip must, lies inside the
-/// cone about the forearm and [`BEYOND_PALM_M`] beyond the palm as seen from the arm's joint.
+/// cone about the forearm and [`AWAY_BEYOND_PALM_M`] beyond the palm as seen from the arm's
+/// joint.
 /// The far end of the farthest such group is the tip (one finger points away); the groups'
 /// pixels are returned with it (image indices), for the background model to leave alone.
 #[allow(clippy::too_many_arguments)]
@@ -1201,7 +1340,7 @@ fn away_tips(
     };
     let (roi, w) = (sh.roi, k.width as usize);
     let cos_max = p.max_angle_deg.to_radians().cos();
-    let beyond_m = joint.map(|j| (j, dist3(palm, j) + BEYOND_PALM_M));
+    let beyond_m = joint.map(|j| (j, dist3(palm, j) + AWAY_BEYOND_PALM_M));
     let reach_min = (p.min_tip_reach_radii * r3).max(MIN_TIP_REACH_M);
     let depth =
         |j: usize| frame.depth[(roi.y0 + j / roi.w) * w + roi.x0 + j % roi.w] as f64 / 1000.0;
@@ -1233,16 +1372,20 @@ fn away_tips(
         seen[start] = true;
         let (mut stack, mut group) = (vec![start], Vec::new());
         let mut spill_px: Vec<usize> = Vec::new();
-        let (mut border, mut touches, mut area) = (false, false, 0.0f64);
+        let mut base: Vec<usize> = Vec::new();
+        let (mut border, mut area) = (false, 0.0f64);
+        let joins = |j: usize, i: usize| cut[i] && (depth(i) - depth(j)).abs() <= AWAY_STEP_M;
         while let Some(j) = stack.pop() {
             group.push(j);
             let (x, y) = ((j % roi.w) as i64, (j / roi.w) as i64);
             border |= x == 0 || y == 0 || x as usize + 1 == roi.w || y as usize + 1 == roi.h;
             let z = depth(j);
-            touches = touches || continues_mask(frame, k, sh, j, |_| true);
+            if continues_mask(frame, k, sh, j, |_| true) {
+                base.push(j);
+            }
             area += (z / k.fx) * (z / k.fy);
             for i in neighbours_within(roi, j, AWAY_JOIN_PX) {
-                if !cut[i] || (depth(i) - z).abs() > AWAY_STEP_M {
+                if !joins(j, i) {
                     continue;
                 }
                 if !cand[i] && !sh.mask[i] {
@@ -1259,8 +1402,24 @@ fn away_tips(
         // A torso or an arm behind the hand runs on past the limits along a long boundary;
         // a finger's far end, where the reach cuts it, along a few pixels.
         let spills = spill_px.len() * AWAY_SPILL_SHARE > group.len();
-        if group.len() < 3 || border || spills || !touches || area > AWAY_MAX_AREA_M2 {
+        if group.len() < 3 || base.is_empty() {
             continue;
+        }
+        if border || spills || area > AWAY_MAX_AREA_M2 {
+            // A finger hovering a few centimetres before a face behind the hand joins that
+            // face at its end: the finger is the narrow part of the group from the hand on.
+            group = narrow_from_base(&group, &base, roi, k, depth, joins);
+            let area: f64 = group
+                .iter()
+                .map(|&j| (depth(j) / k.fx) * (depth(j) / k.fy))
+                .sum();
+            let border = group.iter().any(|&j| {
+                let (x, y) = (j % roi.w, j / roi.w);
+                x == 0 || y == 0 || x + 1 == roi.w || y + 1 == roi.h
+            });
+            if group.len() < 3 || border || area > AWAY_MAX_AREA_M2 {
+                continue;
+            }
         }
         // Each pixel at the median depth of the group's pixels about it: the flying pixels
         // mixed into a thin finger's silhouette lie behind it, and the farthest of them, taken

@@ -86,11 +86,18 @@ pub const DEBOUNCE_FRAMES: usize = 5;
 /// a `point` that may (the same slack for every reading) was published on the open hands of an
 /// operator lowering them without a skeleton (the built-in aluminium angle: point, pistol and
 /// point mixed) and saved a third plane. From `m` = 4 on (the default is 5), a hand alternating
-/// between fist and another reading publishes no fist.
+/// between fist and another reading publishes no fist. A thin finger pointing from 2 m or more
+/// (its flying pixels cut it) reads `point` and `fist` in turn, never five points in a row
+/// (tuning seeds 96, 182, 296): `point` gets the same slack where the other readings are `fist`
+/// only (never pistol, open or no hand; and not for the hand selector's [`Debouncer::strict`]),
+/// and a point it publishes on a fist's misreads is held
+/// for under [`crate::teach::MIN_POINT_HOLD_MS`] before the fist comes back, too short to
+/// confirm.
 pub const FIST_SLACK_FRAMES: usize = 2;
 
 /// Publishes a reading once `m` consecutive frames agree on it (`fist`: once it is `m` of the
-/// last `m` + [`FIST_SLACK_FRAMES`] frames, the newest among them); keeps it (hysteresis) until
+/// last `m` + [`FIST_SLACK_FRAMES`] frames, the newest among them; `point` likewise where every
+/// other reading among those frames is `fist`); keeps it (hysteresis) until
 /// another reading is published. A frame without a detection is a reading of its own (`None`):
 /// it counts against the candidate, and clears the published gesture after `m` such frames.
 #[derive(Clone, Debug)]
@@ -101,6 +108,8 @@ pub struct Debouncer {
     /// How many of the newest readings are the same.
     run: usize,
     published: Option<Gesture>,
+    /// Whether `point` gets the fist's slack among fists ([`FIST_SLACK_FRAMES`]).
+    point_slack: bool,
 }
 
 impl Debouncer {
@@ -110,6 +119,26 @@ impl Debouncer {
             recent: std::collections::VecDeque::new(),
             run: 0,
             published: None,
+            point_slack: true,
+        }
+    }
+
+    /// As [`Debouncer::new`], with `point` published only after `m` in a row: the other hand's
+    /// debouncer that decides whether it takes over ([`crate::teach::hands`]). An idle hand's
+    /// fist misread as `point` now and then, under the slack, took over from the pointing hand
+    /// mid-confirmation (tuning seed 273).
+    pub fn strict(m: usize) -> Self {
+        Debouncer {
+            point_slack: false,
+            ..Debouncer::new(m)
+        }
+    }
+
+    /// This debouncer, its history kept, with `point`'s slack as [`Debouncer::new`] gives it.
+    pub fn with_point_slack(self) -> Self {
+        Debouncer {
+            point_slack: true,
+            ..self
         }
     }
 
@@ -125,6 +154,15 @@ impl Debouncer {
     /// How far `g` is toward being published, in frames.
     fn support(&self, g: Option<Gesture>) -> usize {
         if g == Some(Gesture::Fist) {
+            self.recent.iter().filter(|&&r| r == g).count()
+        } else if g == Some(Gesture::Point)
+            && self.point_slack
+            && self.recent.back() == Some(&g)
+            && self
+                .recent
+                .iter()
+                .all(|&r| r == g || r == Some(Gesture::Fist))
+        {
             self.recent.iter().filter(|&&r| r == g).count()
         } else if self.recent.back() == Some(&g) {
             self.run
@@ -214,5 +252,43 @@ mod tests {
         }
         assert_eq!(d.push(p), p);
         assert_eq!(d.push(f), f);
+    }
+
+    #[test]
+    fn a_point_broken_by_fists_alone_is_published() {
+        let (p, f, o) = (
+            Some(Gesture::Point),
+            Some(Gesture::Fist),
+            Some(Gesture::Open),
+        );
+        // A thin finger's point, read fist now and then: 5 of the last 7, the rest fists.
+        let mut d = Debouncer::holding(DEBOUNCE_FRAMES, Gesture::Fist);
+        for g in [p, f, p, p, f, p] {
+            assert_eq!(d.push(g), f);
+        }
+        assert_eq!(d.push(p), p);
+        // Five points of the last seven with an open hand or no hand among the others wait for
+        // five in a row; with fists alone they do not.
+        for (other, published) in [(o, f), (None, f), (f, p)] {
+            let mut d = Debouncer::holding(DEBOUNCE_FRAMES, Gesture::Fist);
+            for g in [other, p, p, f, p, p] {
+                assert_eq!(d.push(g), f, "{other:?}");
+            }
+            assert_eq!(d.push(p), published, "{other:?}");
+        }
+        // The other hand's debouncer, which decides a hand-over, waits for five in a row.
+        let mut d = Debouncer::strict(DEBOUNCE_FRAMES).with_point_slack();
+        let mut strict = Debouncer::strict(DEBOUNCE_FRAMES);
+        for g in [f, f, f, f, f, p, f, p, p, f, p] {
+            assert_eq!(d.push(g), strict.push(g));
+        }
+        assert_eq!(d.push(p), p);
+        assert_eq!(strict.push(p), f);
+        // Points alternating with fists never make 5 of 7.
+        let mut d = Debouncer::holding(DEBOUNCE_FRAMES, Gesture::Fist);
+        for _ in 0..10 {
+            assert_eq!(d.push(p), f);
+            assert_eq!(d.push(f), f);
+        }
     }
 }

@@ -49,7 +49,7 @@ impl HandSelector {
     /// `debounce`: frames a gesture must repeat (the state machine's, so that a hand handed over
     /// brings a history the state machine reads the same way).
     pub fn new(choice: HandChoice, debounce: usize) -> Self {
-        let d = || Debouncer::new(debounce);
+        let d = || Debouncer::strict(debounce);
         HandSelector {
             choice,
             active: match choice {

@@ -188,6 +188,12 @@ pub struct Gate {
 }
 
 impl Gate {
+    /// Whether the heights read are still unfiltered: fewer than [`GATE_MEDIAN_FRAMES`]
+    /// readings since the last failed one (the joints just came back).
+    pub fn settling(&self) -> bool {
+        self.recent.len() < GATE_MEDIAN_FRAMES
+    }
+
     /// The hands' heights above the navel (each the median of the last
     /// [`GATE_MEDIAN_FRAMES`] readings, or this frame's alone when `raw`), or why the gate cannot
     /// tell (then it must pause): no body, a joint it needs missing or not tracked, or inferred
@@ -423,7 +429,12 @@ impl StateMachine {
                     (tracking_loss && pointing).then(|| (std::mem::take(&mut self.tips), t, held));
                 self.event(t, "paused", serde_json::json!({ "reason": reason }));
             }
-            if !tracking_loss
+            // A hand read below the navel by the unfiltered readings of joints just back
+            // (tuning seed 188: two such frames right after the hand joint returned, the hand
+            // in truth raised) does not end the tracking loss: its pointing is still kept, and
+            // still restored only once the gate opens within [`KEEP_POINTING_MS`].
+            let lost = tracking_loss || (self.kept.is_some() && self.gate.settling());
+            if !lost
                 || self
                     .kept
                     .as_ref()
@@ -464,7 +475,7 @@ impl StateMachine {
         }
         let g = match handed {
             Some(d) => {
-                self.deb = d;
+                self.deb = d.with_point_slack();
                 self.deb.current()
             }
             None => self.deb.push(hand.and_then(|h| h.raw)),
@@ -706,11 +717,12 @@ pub const TIP_HISTORY: usize = 90;
 /// was published.
 pub fn steady_tip(tips: &PointingTips) -> Option<([f64; 2], [f64; 3], [f64; 3])> {
     let v = |a: [f64; 3]| nalgebra::Vector3::from(a);
-    let cost = |t: &([f64; 2], [f64; 3], [f64; 3], bool)| {
-        tips.iter().map(|u| (v(t.1) - v(u.1)).norm()).sum::<f64>()
-    };
     let fitted = tips.iter().filter(|t| t.3).count() >= AXIS_FRAMES_MIN;
     let pool = || tips.iter().filter(move |t| t.3 || !fitted);
+    // The medoid of the pool: the fallback frames' tips stay out of its cost too.
+    let cost = |t: &([f64; 2], [f64; 3], [f64; 3], bool)| {
+        pool().map(|u| (v(t.1) - v(u.1)).norm()).sum::<f64>()
+    };
     let (px, tip, from, _) = pool().copied().min_by(|a, b| cost(a).total_cmp(&cost(b)))?;
     let len = (v(tip) - v(from)).norm();
     let dirs: Vec<nalgebra::Vector3<f64>> = pool()

@@ -552,7 +552,18 @@ impl Teacher {
                 let again = matches!(self.planes.as_slice(),
                     [first] if first.pointing.is_some_and(|p| repeats(&p, &ray)));
                 let nf = self.normal_frame()?;
-                let choice = super::seed::choose(nf, tip_px, tip_p, ray_from, trunk);
+                let Some(choice) = super::seed::choose(nf, tip_p, ray_from, trunk) else {
+                    let message = format!(
+                        "the pointing meets no surface: its ray reaches none within 1.5 m and none lies within {:.0} cm of the fingertip: point at the workpiece",
+                        super::seed::TOUCH_M * 100.0
+                    );
+                    self.sm.event(
+                        t,
+                        "error",
+                        serde_json::json!({"message": message, "pointing": pointing}),
+                    );
+                    return Ok(());
+                };
                 let snap = |px: [f64; 2]| {
                     super::seed::snap(
                         nf,

@@ -254,17 +254,18 @@ pub struct Choice {
 /// The seed pixel of a confirmed pointing: where the pointing ray (from `ray_from`, on the
 /// finger's axis or the palm, through the tip) meets the surface, when no surface lies within
 /// [`TOUCH_M`] of the tip or the hit is at most [`RAY_SLACK_M`] farther than the nearest one;
-/// else the surface pixel nearest the fingertip in 3D; the fingertip's own pixel when there is
-/// neither. The seed is labelled a fingertip seed within [`TOUCH_M`] of the tip. Near a face's
+/// else the surface pixel nearest the fingertip in 3D; `None` when there is neither (the ray
+/// meets no surface within its 1.5 m march and none lies within [`TOUCH_M`] of the tip: the
+/// surface behind the fingertip's own pixel is then a guess, and on tuning seed 329 it was the
+/// wall 2 m behind a hand pointing away, taught as a face). The seed is labelled a fingertip seed within [`TOUCH_M`] of the tip. Near a face's
 /// edge, a finger a few centimetres off is about as near the other face, while its direction
 /// names the face it points at. Neither candidate lies on the operator's `trunk`.
 pub fn choose(
     nf: &NormalFrame,
-    tip_px: [f64; 2],
     tip_p: [f64; 3],
     ray_from: [f64; 3],
     trunk: Option<&Trunk>,
-) -> Choice {
+) -> Option<Choice> {
     let nearest = nearest_surface(nf, tip_p, TOUCH_M, trunk);
     let d = [
         tip_p[0] - ray_from[0],
@@ -291,8 +292,8 @@ pub fn choose(
         (_, Some(_)) => (near_seed, ray_seed),
         _ => (None, None),
     };
-    let (px, from) = taken.unwrap_or((tip_px, SeedFrom::Fingertip));
-    Choice { px, from, other }
+    let (px, from) = taken?;
+    Some(Choice { px, from, other })
 }
 
 /// The valid pixel within `radius` of `(u, v)` whose `patch`×`patch` neighbourhood has the most
@@ -359,6 +360,31 @@ pub fn snap(nf: &NormalFrame, (u, v): (i64, i64), radius: i64, patch: i64) -> (i
 mod tests {
     use super::*;
 
+    /// The normal frame of a surface facing the camera at depth `z(v)` (metres) on image row
+    /// `v`, seen with intrinsics `k`.
+    fn facing(k: Intrinsics, z: impl Fn(usize) -> f64) -> NormalFrame {
+        let n = k.len();
+        let mut nf = NormalFrame {
+            k,
+            depth_mm: vec![0.0; n],
+            vertices: vec![[0.0; 4]; n],
+            normals: vec![[0.0, 0.0, -1.0, 1.0]; n],
+        };
+        let w = k.width as usize;
+        for i in 0..n {
+            let (u, v) = ((i % w) as f64, i / w);
+            let zv = z(v);
+            nf.depth_mm[i] = (zv * 1000.0) as f32;
+            nf.vertices[i] = [
+                ((u - k.cx) / k.fx * zv) as f32,
+                ((v as f64 - k.cy) / k.fy * zv) as f32,
+                zv as f32,
+                1.0,
+            ];
+        }
+        nf
+    }
+
     /// A wall facing the camera 1 m away, a tip 20 cm in front of it pointing straight at it:
     /// the cone's rays come nearest the axis first, the axis's hit first, each ray's hit where a
     /// ray at its angle meets the wall (within the march's 4 mm step, under a pixel here), and
@@ -366,22 +392,7 @@ mod tests {
     #[test]
     fn a_cone_hits_the_wall_ring_by_ring() {
         let k = crate::frame::Intrinsics::centred(200, 200, 200.0);
-        let n = k.len();
-        let mut nf = NormalFrame {
-            k,
-            depth_mm: vec![1000.0; n],
-            vertices: vec![[0.0; 4]; n],
-            normals: vec![[0.0, 0.0, -1.0, 1.0]; n],
-        };
-        for i in 0..n {
-            let (u, v) = ((i % 200) as f64, (i / 200) as f64);
-            nf.vertices[i] = [
-                ((u - k.cx) / k.fx) as f32,
-                ((v - k.cy) / k.fy) as f32,
-                1.0,
-                1.0,
-            ];
-        }
+        let nf = facing(k, |_| 1.0);
         let tip = [0.0, 0.0, 0.8];
         let hits = cone_hits(&nf, tip, [0.0, 0.0, 1.0], None, 8.0);
         assert_eq!(hits.len(), 1 + 8 * CONE_SPOKES, "every ray meets the wall");
@@ -449,25 +460,7 @@ mod tests {
     #[test]
     fn the_operators_chest_is_never_the_seed() {
         let k = crate::frame::Intrinsics::centred(80, 60, 100.0);
-        let n = k.len();
-        let z_at = |v: usize| if v < 30 { 1.6 } else { 1.5 };
-        let mut nf = NormalFrame {
-            k,
-            depth_mm: vec![0.0; n],
-            vertices: vec![[0.0; 4]; n],
-            normals: vec![[0.0, 0.0, -1.0, 1.0]; n],
-        };
-        for i in 0..n {
-            let (u, v) = ((i % 80) as f64, i / 80);
-            let z = z_at(v);
-            nf.depth_mm[i] = (z * 1000.0) as f32;
-            nf.vertices[i] = [
-                ((u - k.cx) / k.fx * z) as f32,
-                ((v as f64 - k.cy) / k.fy * z) as f32,
-                z as f32,
-                1.0,
-            ];
-        }
+        let nf = facing(k, |v| if v < 30 { 1.6 } else { 1.5 });
         let z_tip = 1.58;
         let tip_px = [40.0, 20.0];
         let tip = [
@@ -477,17 +470,36 @@ mod tests {
         ];
         let from = [tip[0], tip[1] - 0.05, tip[2]];
         let trunk = Trunk::new(&[[tip[0], -0.5, 1.75], [tip[0], 0.2, 1.75]]).unwrap();
-        let bare = choose(&nf, tip_px, tip, from, None);
+        let bare = choose(&nf, tip, from, None).unwrap();
         assert_eq!(bare.from, SeedFrom::Fingertip, "{bare:?}");
         assert!(
             bare.px[1].round() < 30.0,
             "without the trunk, the chest: {bare:?}"
         );
-        let c = choose(&nf, tip_px, tip, from, Some(&trunk));
+        let c = choose(&nf, tip, from, Some(&trunk)).unwrap();
         assert_eq!(c.from, SeedFrom::PointingRay, "{c:?}");
         assert!(c.px[1].round() >= 30.0, "with the trunk, the bench: {c:?}");
         assert!((c.px[0] - tip_px[0]).abs() <= 1.0, "{c:?}");
         assert!(vertex_at(&nf, c.px).is_some() && !trunk.holds_pixel(&nf, c.px));
         assert!(trunk.holds_pixel(&nf, bare.px));
+    }
+
+    /// A wall 3 m away behind a fingertip at 1.2 m pointing sideways: its ray meets nothing
+    /// within the march and no surface lies within [`TOUCH_M`], so there is no seed (the
+    /// wall behind the fingertip's pixel is no face it points at); pointing at the wall from
+    /// 20 cm, the ray's hit.
+    #[test]
+    fn a_pointing_that_meets_no_surface_gives_no_seed() {
+        let k = crate::frame::Intrinsics::centred(80, 60, 100.0);
+        let nf = facing(k, |_| 3.0);
+        let tip = [0.0, 0.0, 1.2];
+        assert_eq!(choose(&nf, tip, [-0.1, 0.0, 1.2], None), None);
+        let near = [0.0, 0.0, 2.8];
+        let c = choose(&nf, near, [0.0, 0.0, 2.7], None).expect("the wall 20 cm ahead");
+        assert_eq!(c.from, SeedFrom::PointingRay, "{c:?}");
+        assert!(
+            (c.px[0] - k.cx).abs() <= 1.0 && (c.px[1] - k.cy).abs() <= 1.0,
+            "{c:?}"
+        );
     }
 }
