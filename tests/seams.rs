@@ -162,6 +162,50 @@ fn confirming_the_lid_again_near_a_far_edge_teaches_an_outline_and_closes_the_li
 }
 
 #[test]
+fn the_first_face_confirmed_again_after_two_is_dropped_not_a_seams_next_face() {
+    // Two faces taught, then the first again (held-out seed 30945's misread pointing while the
+    // hands went down): a seam takes each face once, so the third is dropped with an error
+    // naming it, and the path stays the two faces' edge (not out and back along it). In the
+    // chain mode (the default) the next edge is taken with the second face, so the first is
+    // no outline's face.
+    let mut scene = pointpath::scene::Scene::builtin("box_lid").unwrap();
+    let clean = scene.render(0).clean_m;
+    let seed = |f: &str| {
+        let (x, y) = scene.teach_seed(f, &clean).unwrap();
+        [x as f64, y as f64]
+    };
+    let (top, front) = (seed("box.top"), seed("box.front"));
+    let mut src = SceneSource::new(&mut scene);
+    let o = TeachOptions {
+        seam_mode: SeamMode::Chain,
+        ..TeachOptions::default()
+    };
+    let mut t = Teacher::new(src.intrinsics(), o, None).unwrap();
+    for _ in 0..8 {
+        let f = src.next_frame().unwrap().unwrap();
+        t.push(&f).unwrap();
+    }
+    t.confirm_at(300.0, top).unwrap();
+    t.confirm_at(400.0, front).unwrap();
+    assert_eq!(t.planes().len(), 2);
+    t.confirm_at(500.0, top).unwrap();
+    assert_eq!(t.planes().len(), 2, "the first face again is dropped");
+    let r = t.finish();
+    let errs: Vec<&str> = r
+        .events
+        .iter()
+        .filter(|e| e.kind == "error")
+        .map(|e| e.detail["message"].as_str().unwrap())
+        .collect();
+    assert!(
+        errs.iter().any(|m| m.contains("face 3 is face 1 again")),
+        "{errs:?}"
+    );
+    assert!(r.seam.is_none(), "a seam of one edge out and back");
+    assert!(r.edge.is_some(), "the two faces' edge is kept");
+}
+
+#[test]
 fn pointing_at_a_face_again_away_from_a_silhouette_is_no_outline_but_an_error() {
     // The lid confirmed again where no straight silhouette run passes within reach: the face
     // is dropped with an error naming the problem, and the seam stays as it was.
