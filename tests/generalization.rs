@@ -268,9 +268,9 @@ fn reads_at_least(seed: u64, min_frames: (usize, usize), point_pct: usize, fist_
 /// `fist` (seed 20: 101 of 109, 93 %, where trails of flying pixels behind the fist pass as a
 /// finger in 8 frames; seed 9: 102 of 110, 93 %; 100 % and 92 % before away fingers were
 /// read). Since 6a1196a a finger pointing away needs only 1 cm beyond the palm from the
-/// elbow (`AWAY_BEYOND_PALM_M`, for fingers pointing down from a bent wrist): seed 20's fist
-/// reads `fist` in 97 of 109 frames (89 %), 4 more trails passing; at least 85 % must (the
-/// debouncer publishes a fist at 5 of 7 frames, 71 %).
+/// elbow (`AWAY_BEYOND_PALM_M`, for fingers pointing down from a bent wrist): on 6a1196a seed
+/// 20's fist read `fist` in 97 of 109 frames (89 %), 4 more trails passing; at least 85 %
+/// must (the debouncer publishes a fist at 5 of 7 frames, 71 %).
 #[test]
 fn fingers_pointing_away_from_the_camera_read_as_point() {
     for seed in [20u64, 9] {
@@ -680,10 +680,8 @@ fn a_finger_hovering_just_before_a_face_behind_the_hand_still_points() {
 }
 
 // A thin finger at 1.8–1.9 m among random flying pixels (tuning seed 96) read `point` and
-// `fist` in turn, never five points in a row, and no pointing was published (no gesture). Its
-// flying pixels are now mended from a 2 px radius on (`THIN_FINGER_PX`, was 1.5), a 2D tip
-// nearer the arm's joint than the palm (the forearm cut from the body behind it) is no finger,
-// and `point` gets the fist's slack among fists (`Debouncer`). Its first pointing also lives
+// `fist` in turn, never five points in a row, and no pointing was published (no gesture).
+// `point` now gets the fist's slack among fists (`Debouncer`). Its first pointing also lives
 // through a 14-frame loss of SpineMid. Seed 296 (random flying, 2 m) likewise.
 #[test]
 fn a_thin_distant_finger_read_point_and_fist_in_turn_is_taught() {

@@ -173,11 +173,8 @@ pub(super) fn analyse(
     // Skeleton-free blobs keep the paper's 2D tips: their palm circle, cut around the nearest
     // extremity, is not anchored to a hand joint and can be too large for a reach in radii.
     if anchor.is_some() {
+        tips.retain(|t| reach(t) >= (p.min_tip_reach_radii * r3).max(MIN_TIP_REACH_M));
         let joint = joint.map(|(_, j)| j);
-        // Nor is a tip that lies nearer the arm's joint than the palm centre: the wrist side of
-        // the hand, where the background model has cut the forearm from the body behind it.
-        let ahead = |t: &Tip| joint.is_none_or(|j| dist3(t.p, j) >= dist3(palm_p, j));
-        tips.retain(|t| reach(t) >= (p.min_tip_reach_radii * r3).max(MIN_TIP_REACH_M) && ahead(t));
         if tips.is_empty() {
             tips = reaching_tips(frame, k, p, &sh, palm_p, zp, (&pc, wd), (arm3, joint));
         }
@@ -987,10 +984,10 @@ pub const MIN_REACH_M: f64 = 0.09;
 pub const REACH_NEARER_M: f64 = 0.03;
 
 /// A finger is thin enough for its flying pixels to be mended ([`repair`]) when its radius is
-/// under this many pixels at the hand's median depth: beyond about 1.5 m for a Kinect v2 and an
-/// 8 mm finger. At 1.5 px (2 m) a hovering finger at 1.76 m (tuning seed 96, random flying
-/// pixels) read `point` in 10 of 35 frames and was never published; at 2 px, in 23 of 35.
-pub const THIN_FINGER_PX: f64 = 2.0;
+/// under this many pixels at the hand's median depth: beyond about 2 m for a Kinect v2 and an
+/// 8 mm finger. 2 px (1.5 m) helped a hovering finger at 1.76 m (tuning seed 96) but read the
+/// built-in `gestures` scene's open hand at 1.7 m as `point` and its rock as `pistol`.
+pub const THIN_FINGER_PX: f64 = 1.5;
 
 /// A fingertip lies at least this much farther from the arm's joint than the palm centre does,
 /// metres: a fingertip of a hand bent 90° at the wrist lies about 5 cm farther from the elbow
@@ -1181,7 +1178,7 @@ pub const AWAY_EXTENT_M: f64 = crate::hand::HAND_EXTENT_M + AWAY_PALM_ERROR_M;
 pub const AWAY_PALM_ERROR_M: f64 = 0.03;
 
 /// A finger pointing away ends at least this much farther from the arm's joint than the palm
-/// centre, metres (a 2D tip: farther at all). A finger pointing down from a hand bent 90° at the wrist
+/// centre, metres. A finger pointing down from a hand bent 90° at the wrist
 /// lies across the forearm: 9–10 cm across it from the palm centre add only 1–2 cm to the
 /// distance from an elbow 30 cm away (tuning seed 259, hovering: 0.3–3.9 cm over a hold), and
 /// [`BEYOND_PALM_M`] left most of that hold a fist. A torso or an arm behind a fist lies nearer
