@@ -1361,6 +1361,12 @@ fn away_tips(
     if !cand.contains(&true) {
         return (Vec::new(), Vec::new());
     }
+    // A pixel on the ROI's border, and the area a pixel covers (m²).
+    let on_border = |j: usize| {
+        let (x, y) = (j % roi.w, j / roi.w);
+        x == 0 || y == 0 || x + 1 == roi.w || y + 1 == roi.h
+    };
+    let footprint = |j: usize| (depth(j) / k.fx) * (depth(j) / k.fy);
     let (mut seen, mut tips, mut pixels) = (vec![false; n], Vec::new(), Vec::new());
     for start in 0..n {
         if !cand[start] || seen[start] {
@@ -1374,13 +1380,11 @@ fn away_tips(
         let joins = |j: usize, i: usize| cut[i] && (depth(i) - depth(j)).abs() <= AWAY_STEP_M;
         while let Some(j) = stack.pop() {
             group.push(j);
-            let (x, y) = ((j % roi.w) as i64, (j / roi.w) as i64);
-            border |= x == 0 || y == 0 || x as usize + 1 == roi.w || y as usize + 1 == roi.h;
-            let z = depth(j);
+            border |= on_border(j);
             if continues_mask(frame, k, sh, j, |_| true) {
                 base.push(j);
             }
-            area += (z / k.fx) * (z / k.fy);
+            area += footprint(j);
             for i in neighbours_within(roi, j, AWAY_JOIN_PX) {
                 if !joins(j, i) {
                     continue;
@@ -1406,15 +1410,8 @@ fn away_tips(
             // A finger hovering a few centimetres before a face behind the hand joins that
             // face at its end: the finger is the narrow part of the group from the hand on.
             group = narrow_from_base(&group, &base, roi, k, depth, joins);
-            let area: f64 = group
-                .iter()
-                .map(|&j| (depth(j) / k.fx) * (depth(j) / k.fy))
-                .sum();
-            let border = group.iter().any(|&j| {
-                let (x, y) = (j % roi.w, j / roi.w);
-                x == 0 || y == 0 || x + 1 == roi.w || y + 1 == roi.h
-            });
-            if group.len() < 3 || border || area > AWAY_MAX_AREA_M2 {
+            let area: f64 = group.iter().map(|&j| footprint(j)).sum();
+            if group.len() < 3 || group.iter().any(|&j| on_border(j)) || area > AWAY_MAX_AREA_M2 {
                 continue;
             }
         }
