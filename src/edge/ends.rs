@@ -22,7 +22,16 @@ pub fn meet3(a: &Plane, b: &Plane, c: &Plane) -> Option<[f64; 3]> {
 
 /// Where the observed surface stops lying on the line, walking from `t0` in direction `sign`:
 /// the last line point whose nearest pixel's depth is within max(4 mm, 3σ) of it, plus half a
-/// step; the walk ends after 2.5 pixels' worth of misses. `None` when the start is unsupported.
+/// step; the walk ends after 2.5 pixels' worth of misses. `None` when the start is unsupported,
+/// and when the walk's limit (2 cm past `hint`) stops it before those misses do: the line runs
+/// on along a surface there (a face–bench contact along the bench), or leaves it too near the
+/// limit to tell, and the limit is no end that was measured. Taken for one, it replaced a
+/// face's end within a pixel of it (tuning seed 340, a concave edge: both ends 3–4 mm past
+/// the corners, 2.0 and 1.5 mm without it; Table 1's accurate mean + 3σ 4.59 → 3.91 mm on
+/// aluminium_treated, 4.94 → 4.02 on aluminium_angle; held-out 31150–31249's corners
+/// 3.20 / 10.43 → 3.00 / 9.75 mm mean / mean + 3σ). Where the surface left the line inside
+/// the last 2.5 px before the limit, that end is lost too (tuning 371: 0.2 → 1.3 mm); taking
+/// it again gave Table 1's gain back.
 pub fn support_end(nf: &NormalFrame, l: &Line, t0: f64, sign: f64, hint: f64) -> Option<f64> {
     let (w, h) = (nf.k.width as i64, nf.k.height as i64);
     let step = 0.0005;
@@ -55,12 +64,12 @@ pub fn support_end(nf: &NormalFrame, l: &Line, t0: f64, sign: f64, hint: f64) ->
         } else {
             miss += 1;
             if miss > max_miss {
-                break;
+                return last.map(|t| t + sign * step * 0.5);
             }
         }
         d += step;
     }
-    last.map(|t| t + sign * step * 0.5)
+    None
 }
 
 /// When the line runs off a depth discontinuity at `t_end` (the walked end, on a pixel border),
@@ -688,6 +697,32 @@ mod tests {
         // The wall's last pixel's outer border, along the line.
         let t_end = (99.5 - k.cx) / k.fx;
         (nf, l, t_end)
+    }
+
+    /// The walk along the line ends half a step past the wall's last pixel where a background
+    /// 1 m behind follows it; where the surface goes on along the line (a face–bench contact
+    /// running on along the bench), the walk's 2 cm limit past the hint is no end: `None`.
+    #[test]
+    fn the_walk_along_the_line_ends_where_the_surface_leaves_it_and_never_at_its_limit() {
+        let px = 0.005;
+        let (nf, l, t_end) = wall_then(|_| 2.0);
+        let t0 = (50.0 - nf.k.cx) / nf.k.fx;
+        let e = support_end(&nf, &l, t0, 1.0, t_end).expect("the wall ends");
+        assert!(
+            (e - t_end).abs() <= 0.5 * px,
+            "end {:.2} px off",
+            (e - t_end) / px
+        );
+        // The surface goes on along the line, far past the hint (the 2 cm limit lies 4 px past
+        // it, well inside the image).
+        let (nf, l, t_end) = wall_then(|_| 1.0);
+        assert_eq!(support_end(&nf, &l, t0, 1.0, t_end), None);
+        // Its start unsupported: no walk.
+        let (nf, l, t_end) = wall_then(|_| 2.0);
+        assert_eq!(
+            support_end(&nf, &l, t_end + 5.0 * px, 1.0, t_end + 10.0 * px),
+            None
+        );
     }
 
     /// A time-of-flight mixed pixel (60 % wall, 40 % background 1 m behind) gives 0.6 px; a
