@@ -124,12 +124,7 @@ fn confirming_the_lid_again_near_a_far_edge_teaches_an_outline_and_closes_the_li
     let seeds = teach_seeds(&mut scene);
     let truth = scene.true_seam().unwrap();
     let mut src = SceneSource::new(&mut scene);
-    let k = src.intrinsics();
-    let mut t = reference_teacher(k);
-    for _ in 0..8 {
-        let f = src.next_frame().unwrap().unwrap();
-        t.push(&f).unwrap();
-    }
+    let mut t = warmed_teacher(&mut src, SeamMode::Reference);
     for s in &seeds {
         t.confirm_at(300.0, *s).unwrap();
     }
@@ -169,34 +164,18 @@ fn the_first_face_confirmed_again_after_two_is_dropped_not_a_seams_next_face() {
     // chain mode (the default) the next edge is taken with the second face, so the first is
     // no outline's face.
     let mut scene = pointpath::scene::Scene::builtin("box_lid").unwrap();
-    let clean = scene.render(0).clean_m;
-    let seed = |f: &str| {
-        let (x, y) = scene.teach_seed(f, &clean).unwrap();
-        [x as f64, y as f64]
+    let [top, front] = face_seeds(&mut scene, &["box.top", "box.front"])[..] else {
+        unreachable!()
     };
-    let (top, front) = (seed("box.top"), seed("box.front"));
     let mut src = SceneSource::new(&mut scene);
-    let o = TeachOptions {
-        seam_mode: SeamMode::Chain,
-        ..TeachOptions::default()
-    };
-    let mut t = Teacher::new(src.intrinsics(), o, None).unwrap();
-    for _ in 0..8 {
-        let f = src.next_frame().unwrap().unwrap();
-        t.push(&f).unwrap();
-    }
+    let mut t = warmed_teacher(&mut src, SeamMode::Chain);
     t.confirm_at(300.0, top).unwrap();
     t.confirm_at(400.0, front).unwrap();
     assert_eq!(t.planes().len(), 2);
     t.confirm_at(500.0, top).unwrap();
     assert_eq!(t.planes().len(), 2, "the first face again is dropped");
     let r = t.finish();
-    let errs: Vec<&str> = r
-        .events
-        .iter()
-        .filter(|e| e.kind == "error")
-        .map(|e| e.detail["message"].as_str().unwrap())
-        .collect();
+    let errs = error_messages(&r.events);
     assert!(
         errs.iter().any(|m| m.contains("face 3 is face 1 again")),
         "{errs:?}"
@@ -210,19 +189,13 @@ fn pointing_at_a_face_again_away_from_a_silhouette_is_no_outline_but_an_error() 
     // The lid confirmed again where no straight silhouette run passes within reach: the face
     // is dropped with an error naming the problem, and the seam stays as it was.
     let mut scene = pointpath::scene::Scene::builtin("box_lid").unwrap();
-    let clean = scene.render(0).clean_m;
-    let seed = |f: &str| {
-        let (x, y) = scene.teach_seed(f, &clean).unwrap();
-        [x as f64, y as f64]
-    };
-    let seeds = [seed("box.top"), seed("box.front"), seed("box.right")];
-    let near_front = seed("box.top~box.front");
+    let seeds = face_seeds(
+        &mut scene,
+        &["box.top", "box.front", "box.right", "box.top~box.front"],
+    );
+    let (seeds, near_front) = ([seeds[0], seeds[1], seeds[2]], seeds[3]);
     let mut src = SceneSource::new(&mut scene);
-    let mut t = reference_teacher(src.intrinsics());
-    for _ in 0..8 {
-        let f = src.next_frame().unwrap().unwrap();
-        t.push(&f).unwrap();
-    }
+    let mut t = warmed_teacher(&mut src, SeamMode::Reference);
     for s in &seeds {
         t.confirm_at(300.0, *s).unwrap();
     }
@@ -234,26 +207,50 @@ fn pointing_at_a_face_again_away_from_a_silhouette_is_no_outline_but_an_error() 
     assert_eq!(t.planes().len(), 3, "both faces are dropped");
     assert_eq!(t.seam().unwrap().points(), before);
     let r = t.finish();
-    let errs: Vec<&str> = r
-        .events
-        .iter()
-        .filter(|e| e.kind == "error")
-        .map(|e| e.detail["message"].as_str().unwrap())
-        .collect();
+    let errs = error_messages(&r.events);
     assert_eq!(errs.len(), 2, "{errs:?}");
     assert!(errs.iter().all(|m| m.contains("no outline")), "{errs:?}");
 }
 
 /// A seed per teach face of the scene (an outline's near its edge), from a clean render.
 fn teach_seeds(scene: &mut pointpath::scene::Scene) -> Vec<[f64; 2]> {
-    let clean = scene.render(0).clean_m;
     let faces = scene.cfg.teach_faces.clone();
+    face_seeds(scene, &faces)
+}
+
+/// A seed on each of `faces` (`a~b`: on `a` near its edge with `b`), from a clean render.
+fn face_seeds(scene: &mut pointpath::scene::Scene, faces: &[impl AsRef<str>]) -> Vec<[f64; 2]> {
+    let clean = scene.render(0).clean_m;
     faces
         .iter()
         .map(|f| {
-            let (x, y) = scene.teach_seed(f, &clean).unwrap();
+            let (x, y) = scene.teach_seed(f.as_ref(), &clean).unwrap();
             [x as f64, y as f64]
         })
+        .collect()
+}
+
+/// A teacher in seam mode `mode` that has taken the source's first 8 frames (its background
+/// learned).
+fn warmed_teacher(src: &mut SceneSource, mode: SeamMode) -> Teacher {
+    let o = TeachOptions {
+        seam_mode: mode,
+        ..TeachOptions::default()
+    };
+    let mut t = Teacher::new(src.intrinsics(), o, None).unwrap();
+    for _ in 0..8 {
+        let f = src.next_frame().unwrap().unwrap();
+        t.push(&f).unwrap();
+    }
+    t
+}
+
+/// The messages of a teach-in's `error` events.
+fn error_messages(events: &[pointpath::teach::Event]) -> Vec<&str> {
+    events
+        .iter()
+        .filter(|e| e.kind == "error")
+        .map(|e| e.detail["message"].as_str().unwrap())
         .collect()
 }
 
