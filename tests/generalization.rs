@@ -679,6 +679,15 @@ fn a_finger_hovering_just_before_a_face_behind_the_hand_still_points() {
     teaches(57, "structured_light", "hover");
 }
 
+// Something nearer the camera than a face hides it and says nothing of where it ends: tuning
+// seed 513 (contact holes, touch, a face against the bench) had the bench beside the edge
+// hidden along part of it, took the hiding pixels, off the bench's plane, for the bench's end
+// and wrote one end 56 mm short (`edge::ends::face_extent`). It teaches now (5.6 mm).
+#[test]
+fn a_face_hidden_along_the_edge_does_not_end_it() {
+    teaches(513, "contact_holes", "touch");
+}
+
 // A thin finger at 1.8–1.9 m among random flying pixels (tuning seed 96) read `point` and
 // `fist` in turn, never five points in a row, and no pointing was published (no gesture).
 // `point` now gets the fist's slack among fists (`Debouncer`). Its first pointing also lives

@@ -188,12 +188,16 @@ pub fn metres_per_pixel(nf: &NormalFrame, l: &Line, t: f64) -> Option<f64> {
 /// steps of a millimetre. At each step the pixel under each of the 8 lines' points is
 /// *on the face* when its vertex lies within the tolerance of the plane (`tol`, or more where
 /// the face's own pixels beside the middle of the line scatter more), *off* when it is
-/// measured elsewhere, and *unknown* when it has no depth (a hole, a shadow, a filtered-out
-/// pixel). Only the lines that see the face beside the middle are read. A step supports the
-/// face when more of its measured pixels are on it than off (or 3 in 4 of the outer half's);
-/// the walk ends after 2.5 pixels of steps that do not support it with measured pixels
-/// against it, or `gap` metres without support (holes and shadows at a contact are bridged, a
-/// face that ends against another surface is not). A flying pixel that happens to lie on the
+/// measured behind the plane (the camera sees past where the face would be: it has ended),
+/// and *unknown* when it has no depth (a hole, a shadow, a filtered-out pixel) or lies in front
+/// of the plane: something nearer the camera hides the face there, which says nothing of where
+/// it ends (tuning seed 492: the bench beside a face–bench edge hidden a few centimetres along
+/// it; counted against the bench, that ended the edge 295 mm short of the corner, which the
+/// face beside it reached to within 1 mm). Only the lines that see the face beside the middle
+/// are read. A step supports the face when more of its measured pixels are on it than off (or
+/// 3 in 4 of the outer half's); the walk ends after 2.5 pixels of steps that do not support it
+/// with measured pixels against it, or `gap` metres without support (holes and shadows at a
+/// contact are bridged, a face that ends against another surface is not). A flying pixel that happens to lie on the
 /// plane beside the face's end (likely when the face is seen at a grazing angle, where a plane
 /// passes close to a long stretch of each viewing ray) is one pixel out of several off ones,
 /// so it does not extend the face. Returns, for each direction (lower parameter first), the
@@ -224,7 +228,9 @@ pub fn face_extent(
     // None where that pixel has no depth.
     // With it, the pixel's parameter along the line when its vertex lies within 0.75 pixels of
     // the point (at a grazing view a pixel near the plane can lie far along its ray).
-    let pixel = |t: f64, r: f64| -> Option<(f64, Option<f64>)> {
+    // And whether the vertex lies in front of the plane (on the camera's side of it, where the
+    // plane's signed distance has the sign of its value at the camera, `d`).
+    let pixel = |t: f64, r: f64| -> Option<(f64, Option<f64>, bool)> {
         let q = p0 + d * t + s * r;
         let [u, vv] = nf.k.project(arr(q))?;
         let (x, y) = (u.round() as i64, vv.round() as i64);
@@ -237,9 +243,10 @@ pub fn face_extent(
         }
         let x3 = super::line::vertex(vert);
         let near = (x3 - q).norm() <= 0.75 * q[2] / nf.k.fx;
-        Some((plane.dist(arr(x3)).abs(), near.then(|| (x3 - p0).dot(&d))))
+        let e = plane.dist(arr(x3));
+        Some((e.abs(), near.then(|| (x3 - p0).dot(&d)), e * plane.d > 0.0))
     };
-    let dist = |t: f64, r: f64| pixel(t, r).map(|(e, _)| e);
+    let dist = |t: f64, r: f64| pixel(t, r).map(|(e, _, _)| e);
     // Beside the middle of the edge, where the face surely is: its own scatter about the plane
     // sets the tolerance (a structured-light sensor's depth steps at a grazing face scatter its
     // pixels by more than the fit's rms over the whole region says: 4.5 median absolute
@@ -283,13 +290,16 @@ pub fn face_extent(
         let mut far: Option<f64> = None;
         for (k, &r) in lines.iter().enumerate() {
             match pixel(t, r) {
-                Some((e, tp)) if e <= tol => {
+                Some((e, tp, _)) if e <= tol => {
                     on += 1;
                     on_out += (k >= outer) as usize;
                     if let Some(tp) = tp {
                         far = Some(far.map_or(tp, |f| if (tp - f) * sign > 0.0 { tp } else { f }));
                     }
                 }
+                // Something in front of the plane (the operator's arm, a hand) hides the face:
+                // no evidence that it ends there, like a pixel without depth.
+                Some((_, _, true)) => {}
                 Some(_) => off += 1,
                 None => {}
             }
@@ -344,9 +354,9 @@ pub fn face_extent(
 pub struct FaceEnd {
     /// The parameter along the line of the face's farthest pixel there.
     pub t: f64,
-    /// Measured pixels off the face's plane end it (a silhouette, another surface); false
-    /// where the face runs into pixels without depth (a shadow, dropouts) or out of the image,
-    /// so that nothing measured says where the face ends.
+    /// Measured pixels behind the face's plane end it (a silhouette, another surface); false
+    /// where the face runs into pixels without depth (a shadow, dropouts), behind something
+    /// nearer or out of the image, so that nothing measured says where the face ends.
     pub closed: bool,
 }
 
@@ -747,5 +757,57 @@ mod tests {
         // 13 mm steps every 2 px (1/8-px disparity at 2.2 m) from 1.013 m.
         let (nf, l, t) = wall_then(|u| 1.0 + 0.013 * (1 + (u - 100) / 2) as f64);
         assert_eq!(silhouette_extension(&nf, &l, [0.0; 3], t, 1.0), None);
+    }
+
+    /// [`wall_then`] with each pixel's vertex filled in from its depth.
+    fn with_vertices(mut nf: NormalFrame) -> NormalFrame {
+        let (w, k) = (nf.k.width as usize, nf.k);
+        for (i, v) in nf.vertices.iter_mut().enumerate() {
+            let z = nf.depth_mm[i] as f64 / 1000.0;
+            if z > 0.0 {
+                let p = k.deproject((i % w) as f64, (i / w) as f64, z);
+                *v = [p[0] as f32, p[1] as f32, p[2] as f32, 1.0];
+            }
+        }
+        nf
+    }
+
+    /// The wall's extent beside the line (rows 3–9 px below it), walked from its column 50 in
+    /// +x. Where a background 1 m behind follows the wall, the face ends at its last column,
+    /// seen (`closed`), within its last pixel. Where an arm 20 cm in front of the wall hides columns 100–102 and the
+    /// wall goes on behind it, the arm is no evidence that the wall ends: the walk crosses it
+    /// and the face runs on to the image's edge (with the arm counted against the face, it
+    /// ended at column 99, seen, 0.5 m short). An occluder wider than the walk's gap leaves
+    /// the end at the last column seen, but not seen to end.
+    #[test]
+    fn a_face_ends_where_what_lies_beyond_is_behind_it_not_where_something_hides_it() {
+        let px = 0.005;
+        let plane = Plane {
+            normal: [0.0, 0.0, -1.0],
+            d: 1.0,
+        };
+        let extent = |beyond: &dyn Fn(i64) -> f64| {
+            let (nf, l, _) = wall_then(beyond);
+            let nf = with_vertices(nf);
+            let t_mid = (50.0 - nf.k.cx) / nf.k.fx;
+            face_extent(
+                &nf,
+                &plane,
+                &l,
+                [0.0, 1.0, 0.0],
+                0.004,
+                (3.0 * px, 9.0 * px),
+                t_mid,
+                4.0 * px,
+            )
+            .expect("the wall is seen beside the line")[1]
+        };
+        let last_column = (99.0 - 100.0) / 200.0;
+        let e = extent(&|_| 2.0);
+        assert!(e.closed && (e.t - last_column).abs() <= 0.6 * px, "{e:?}");
+        let e = extent(&|u| if u <= 102 { 0.8 } else { 1.0 });
+        assert!(e.t > 0.45, "the wall behind the arm: {e:?}");
+        let e = extent(&|u| if u <= 130 { 0.8 } else { 1.0 });
+        assert!(!e.closed && (e.t - last_column).abs() <= 0.6 * px, "{e:?}");
     }
 }

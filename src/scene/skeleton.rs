@@ -47,9 +47,15 @@ impl Scene {
                 // An inferred joint is the tracker's guess: centimetres further off.
                 p += smooth_jitter(self.seed, ji as u64 + 100, t, i as u64) * 0.04;
             }
-            let state = match k.project(p.to_array()) {
+            // Whether the tracker sees the joint is a matter of where the body part is, not of
+            // its noisy estimate: a hand held 6 px inside the image with 4 cm of jitter (15 px
+            // at 1 m) would otherwise leave the view and come back several times a second
+            // (tuning seeds 445 and 476: a hand `not tracked` six times in 6 s, and the gate
+            // paused each time), which the randomizer's check of the gate's joints, made on the
+            // true pose with a 6 px margin, had promised would not happen.
+            let state = match k.project(pc.to_array()) {
                 Some([pu, pv])
-                    if pu >= 0.0 && pv >= 0.0 && pu < w as f64 && pv < h as f64 && p.z > zmin =>
+                    if pu >= 0.0 && pv >= 0.0 && pu < w as f64 && pv < h as f64 && pc.z > zmin =>
                 {
                     // Hidden behind a static object (the table, the workpiece): the tracker
                     // only guesses it.
@@ -144,4 +150,58 @@ fn smooth_jitter(seed: u64, joint: u64, t: f64, frame: u64) -> DVec3 {
         out[axis as usize] = smooth + wr.normal() * 0.2f64.sqrt();
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Randomized seed 476 holds the free (left) hand 5–25 px inside the image's right border
+    /// (u 486–510 of 512) through the teach-in. With its jitter raised to 10 cm (about 37 px at
+    /// 1 m) and no tracking drops, the estimate strays out of the image in some frames: a joint
+    /// whose true position is in view must still read `tracked` there (it read `not_tracked`,
+    /// and the gate paused, whenever the estimate strayed), and one out of view `not_tracked`.
+    #[test]
+    fn a_joint_in_view_stays_tracked_where_its_jittered_estimate_leaves_the_image() {
+        let mut cfg = crate::scene::random::generate(476).cfg;
+        cfg.noise.hand_jitter_m = 0.10;
+        cfg.noise.joint_drop_rate = 0.0;
+        let mut scene = Scene::from_config(cfg, std::path::Path::new("random_476")).unwrap();
+        let k = scene.intrinsics;
+        let inside = |p: [f64; 3]| {
+            k.project(p).is_some_and(|[u, v]| {
+                u >= 0.0 && v >= 0.0 && u < k.width as f64 && v < k.height as f64
+            })
+        };
+        let op = scene.cfg.operator.clone().unwrap();
+        let (mut strayed, mut judged) = (0, 0);
+        for i in (0..scene.frame_count()).step_by(2) {
+            let rf = scene.render(i);
+            let t = i as f64 / scene.cfg.fps;
+            let pose = super::super::operator::pose(&op, t, scene.cam);
+            let truth = pose
+                .joints
+                .iter()
+                .find(|(n, _)| *n == "HandLeft")
+                .map(|(_, p)| scene.to_camera(*p).to_array())
+                .unwrap();
+            let j = &rf.frame.bodies[0].joints["HandLeft"];
+            if !inside(truth) {
+                assert_eq!(j.state, TrackingState::NotTracked, "frame {i}: out of view");
+                continue;
+            }
+            judged += 1;
+            strayed += !inside(j.p) as usize;
+            assert_ne!(
+                j.state,
+                TrackingState::NotTracked,
+                "frame {i}: the true joint {truth:?} is in view, its estimate {:?}",
+                j.p
+            );
+        }
+        assert!(
+            strayed >= 3 && judged > 50,
+            "the estimate strayed out of the image in {strayed} of {judged} frames"
+        );
+    }
 }
