@@ -58,8 +58,19 @@ impl Scene {
                     if pu >= 0.0 && pv >= 0.0 && pu < w as f64 && pv < h as f64 && pc.z > zmin =>
                 {
                     // Hidden behind a static object (the table, the workpiece): the tracker
-                    // only guesses it.
-                    let idx = pv as usize * w + pu as usize;
+                    // only guesses it. Read at the estimate's pixel, as it always was, where
+                    // that lies in the image (at the true pixel, a touching hand's joint read
+                    // hidden behind the part through a structured-light teach-in, fixed-seed
+                    // test 53, and the gate never opened); at the true one where it strays out.
+                    let (eu, ev) = match k.project(p.to_array()) {
+                        Some([eu, ev])
+                            if eu >= 0.0 && ev >= 0.0 && eu < w as f64 && ev < h as f64 =>
+                        {
+                            (eu, ev)
+                        }
+                        _ => (pu, pv),
+                    };
+                    let idx = ev as usize * w + eu as usize;
                     let hidden = matches!(self.hit[idx].1, HitKind::Object(_))
                         && self.zbuf[idx] < pc.z - 0.05;
                     if hidden {
