@@ -197,10 +197,10 @@ pub fn metres_per_pixel(nf: &NormalFrame, l: &Line, t: f64) -> Option<f64> {
 /// are read. A step supports the face when more of its measured pixels are on it than off (or
 /// 3 in 4 of the outer half's); the walk ends after 2.5 pixels of steps that do not support it
 /// with measured pixels against it, or `gap` metres without support (holes and shadows at a
-/// contact are bridged, a face that ends against another surface is not). A flying pixel that happens to lie on the
-/// plane beside the face's end (likely when the face is seen at a grazing angle, where a plane
-/// passes close to a long stretch of each viewing ray) is one pixel out of several off ones,
-/// so it does not extend the face. Returns, for each direction (lower parameter first), the
+/// contact are bridged, a face that ends against another surface is not). A flying pixel that
+/// happens to lie on the plane beside the face's end (likely when the face is seen at a grazing
+/// angle, where a plane passes close to a long stretch of each viewing ray) is one pixel out of
+/// several off ones, so it does not extend the face. Returns, for each direction (lower parameter first), the
 /// parameter along `l` of the farthest on-face pixel of the supporting steps (its vertex
 /// within 0.75 pixels of its line's point, and no farther than the last supporting step) and
 /// whether measured pixels against the face ended the walk there, or `None` when the face is
@@ -774,8 +774,8 @@ mod tests {
 
     /// The wall's extent beside the line (rows 3–9 px below it), walked from its column 50 in
     /// +x. Where a background 1 m behind follows the wall, the face ends at its last column,
-    /// seen (`closed`), within its last pixel. Where an arm 20 cm in front of the wall hides columns 100–102 and the
-    /// wall goes on behind it, the arm is no evidence that the wall ends: the walk crosses it
+    /// seen (`closed`), within its last pixel. Where an arm 20 cm in front of the wall hides
+    /// columns 100–102 and the wall goes on behind it, the arm is no evidence that the wall ends: the walk crosses it
     /// and the face runs on to the image's edge (with the arm counted against the face, it
     /// ended at column 99, seen, 0.5 m short). An occluder wider than the walk's gap leaves
     /// the end at the last column seen, but not seen to end.

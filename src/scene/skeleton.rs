@@ -53,23 +53,14 @@ impl Scene {
             // (tuning seeds 445 and 476: a hand `not tracked` six times in 6 s, and the gate
             // paused each time), which the randomizer's check of the gate's joints, made on the
             // true pose with a 6 px margin, had promised would not happen.
-            let state = match k.project(pc.to_array()) {
-                Some([pu, pv])
-                    if pu >= 0.0 && pv >= 0.0 && pu < w as f64 && pv < h as f64 && pc.z > zmin =>
-                {
+            let state = match in_image(&k, pc.to_array()) {
+                Some([pu, pv]) if pc.z > zmin => {
                     // Hidden behind a static object (the table, the workpiece): the tracker
                     // only guesses it. Read at the estimate's pixel, as it always was, where
                     // that lies in the image (at the true pixel, a touching hand's joint read
                     // hidden behind the part through a structured-light teach-in, fixed-seed
                     // test 53, and the gate never opened); at the true one where it strays out.
-                    let (eu, ev) = match k.project(p.to_array()) {
-                        Some([eu, ev])
-                            if eu >= 0.0 && ev >= 0.0 && eu < w as f64 && ev < h as f64 =>
-                        {
-                            (eu, ev)
-                        }
-                        _ => (pu, pv),
-                    };
+                    let [eu, ev] = in_image(&k, p.to_array()).unwrap_or([pu, pv]);
                     let idx = ev as usize * w + eu as usize;
                     let hidden = matches!(self.hit[idx].1, HitKind::Object(_))
                         && self.zbuf[idx] < pc.z - 0.05;
@@ -114,6 +105,12 @@ impl Scene {
         }
         (bodies, hands)
     }
+}
+
+/// The pixel of camera-frame point `p` where it lies in the image.
+fn in_image(k: &crate::frame::Intrinsics, p: [f64; 3]) -> Option<[f64; 2]> {
+    k.project(p)
+        .filter(|&[u, v]| u >= 0.0 && v >= 0.0 && u < k.width as f64 && v < k.height as f64)
 }
 
 /// A tracking drop of joint `joint` at time `t`: time is cut into slots of `len` seconds, and a
@@ -179,11 +176,7 @@ mod tests {
         cfg.noise.joint_drop_rate = 0.0;
         let mut scene = Scene::from_config(cfg, std::path::Path::new("random_476")).unwrap();
         let k = scene.intrinsics;
-        let inside = |p: [f64; 3]| {
-            k.project(p).is_some_and(|[u, v]| {
-                u >= 0.0 && v >= 0.0 && u < k.width as f64 && v < k.height as f64
-            })
-        };
+        let inside = |p: [f64; 3]| in_image(&k, p).is_some();
         let op = scene.cfg.operator.clone().unwrap();
         let (mut strayed, mut judged) = (0, 0);
         for i in (0..scene.frame_count()).step_by(2) {

@@ -259,7 +259,8 @@ pub struct Choice {
 /// surface behind the fingertip's own pixel is then a guess, and on tuning seed 329 it was the
 /// wall 2 m behind a hand pointing away, taught as a face). The seed is labelled a fingertip
 /// seed within [`TOUCH_M`] of the tip. Near a face's edge, a finger a few centimetres off is
-/// about as near the other face, while its direction names the face it points at. Neither candidate lies on the operator's `trunk`.
+/// about as near the other face, while its direction names the face it points at. Neither
+/// candidate lies on the operator's `trunk`.
 pub fn choose(
     nf: &NormalFrame,
     tip_p: [f64; 3],
