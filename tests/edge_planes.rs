@@ -732,3 +732,44 @@ fn a_flange_on_the_bench_is_its_own_plane() {
         }
     }
 }
+
+/// A box face on a bench (as [`face_on_bench`]) whose contact is hidden by a strip without depth
+/// 8 rows high (4 cm of the face above the contact, the bench below it) along all but the
+/// face's last 5 cm: the two regions touch only there. An edge along those 5 cm of a 35 cm face
+/// is not the edge the faces share, and its path would cover a seventh of it: refused by name
+/// (`EdgeError::ShortOfFaces`). The same face without the strip gives the whole edge.
+#[test]
+fn an_edge_over_a_small_part_of_its_faces_is_refused() {
+    let (w, h, f) = (320u32, 280u32, 300.0);
+    let (cx, cy) = ((w as f64 - 1.0) / 2.0, (h as f64 - 1.0) / 2.0);
+    let contact_v = cy + f / 3.0;
+    let nf = literal_f(w, h, f, |u, v| {
+        let (dx, dy) = ((u - cx) / f, (v - cy) / f);
+        let face_x = 1.5 * dx;
+        if (v - contact_v).abs() <= 4.0 && face_x < FACE_END_X - 0.05 {
+            return 0.0;
+        }
+        let mut z: f64 = 2.5;
+        if (-0.25..=FACE_END_X).contains(&face_x) && (0.2..=0.5).contains(&(1.5 * dy)) {
+            z = z.min(1.5);
+        }
+        if dy > 0.0 && 0.5 / dy <= 2.5 {
+            z = z.min(0.5 / dy);
+        }
+        z
+    });
+    let (gp, ep) = (GrowParams::default(), EdgeParams::default());
+    let seeds = [(140, 210), (140, 260)];
+    let e = edge_from_seeds(&nf, seeds, Grower::Parallel, &gp, &ep, None).err();
+    assert!(
+        matches!(e, Some(EdgeError::ShortOfFaces { edge_mm, face_mm }) if edge_mm < 80.0 && face_mm > 300.0),
+        "{e:?}"
+    );
+    let whole = face_on_bench(|_, _| None, false);
+    let (e, _) = edge_from_seeds(&whole, seeds, Grower::Parallel, &gp, &ep, None).unwrap();
+    let len = (0..3)
+        .map(|c| (e.accurate.end[c] - e.accurate.start[c]).powi(2))
+        .sum::<f64>()
+        .sqrt();
+    assert!((len - 0.3513).abs() < 0.01, "the whole edge: {len:.3} m");
+}

@@ -158,15 +158,40 @@ fn randomized_teach_in_contact_holes_hover_second_draw() {
     teaches(25, "contact_holes", "hover");
 }
 
+// Seed 3 (see above): since the touch rules of `teach::seed::choose` (a surface the ray rises
+// more than `TOUCH_LEAVE_DEG` away from, or crosses the plane of beyond the face's edge, is not
+// the one touched), its hover beside the taught face no longer takes that face at all: both
+// seeds are the ray's hits and nothing needs to give way. The test keeps the draw and checks
+// that: the give-way (`gave_way`) is still in `teach::run` for a touched face that grows the
+// face just taught, and no randomized fixed seed exercises it now.
 #[test]
-fn randomized_teach_in_hovering_near_the_taught_face_gives_way() {
-    teaches(3, "structured_light", "hover");
-    let (_, r) = pointpath::eval::teach::run_one_with_result(3, None).unwrap();
-    let gave_way = r
+fn randomized_teach_in_hovering_near_the_taught_face_takes_the_rays_face() {
+    assert_faces_from_the_ray(3, ("structured_light", "hover"));
+}
+
+/// Seed `seed` (of sensor and style `want`) teaches, each face from its pointing ray's hit,
+/// with no seed giving way and no face moved.
+fn assert_faces_from_the_ray(seed: u64, want: (&str, &str)) {
+    let (c, r) = pointpath::eval::teach::run_one_with_result(seed, None).unwrap();
+    assert_eq!((c.sensor, c.style), want);
+    assert_eq!(c.outcome, Outcome::Success, "{:?}", c.detail);
+    let e = c.errors_mm.unwrap();
+    assert!(e.iter().all(|e| *e < SUCCESS_MM), "corners {e:?} mm");
+    let saved: Vec<_> = r
         .events
         .iter()
-        .any(|e| e.kind == "plane_saved" && e.detail["gave_way"].as_bool() == Some(true));
-    assert!(gave_way, "no seed gave way: {:?}", r.events);
+        .filter(|e| e.kind == "plane_saved")
+        .collect();
+    assert_eq!(saved.len(), 2, "{:?}", r.events);
+    for p in saved {
+        assert_eq!(p.detail["from"], "pointing ray", "{:?}", p.detail);
+        assert_eq!(p.detail["gave_way"], false, "{:?}", p.detail);
+    }
+    assert!(
+        !r.events.iter().any(|e| e.kind == "plane_moved"),
+        "{:?}",
+        r.events
+    );
 }
 
 // Hovering 38 cm above a face, pointing down in front of the chest: the background has
@@ -330,27 +355,27 @@ fn a_thin_far_finger_pointing_away_is_found_through_its_flying_pixels() {
     teaches(92, "flying_removed", "hover");
 }
 
-// Each face is taught once in turn. A finger hovering 14 cm above a top face seen at a grazing
-// angle, beside the front face at the hand's own depth, took the front face (the surface within
-// 4 cm of the tip) over the ray's hit on the top face; the second pointing, at the front face,
-// then grew the front face from both its candidates, and the edge was rejected ("both seeds
-// grew the same plane"). The first face now gives way to its pointing's other candidate, the
-// ray's hit, when that grows a face apart from the second (`plane_replaced`). Seed 10000 is a
-// held-out seed: the failure was found there (README says so beside the held-out figure); on
-// tuning seeds 40–139 the rule changed no outcome.
+// A finger hovering 14 cm above a top face seen at a grazing angle, beside the front face at the
+// hand's own depth, took the front face (the surface within 4 cm of the tip) over the ray's hit
+// on the top face; the second pointing, at the front face, then grew the front face from both
+// its candidates, and the edge was rejected ("both seeds grew the same plane"). The first face
+// was then made to give way to its pointing's other candidate (`plane_replaced`); now the front
+// face is not taken at all: the ray rises 28° away from it, and a surface the ray rises away
+// from by more than `teach::seed::TOUCH_LEAVE_DEG` is not the one touched, so the first seed is
+// the ray's hit, and nothing gives way. Seed 10000 is a held-out seed: the failure was found
+// there (README says so beside the held-out figure).
 #[test]
-fn a_first_face_taken_beside_the_one_pointed_at_gives_way_to_its_other_candidate() {
+fn a_finger_beside_a_face_it_points_away_from_takes_the_rays_face() {
     let (c, r) = pointpath::eval::teach::run_one_with_result(10000, None).unwrap();
     assert_eq!((c.sensor, c.style), ("structured_light", "hover"));
     let kinds: Vec<&str> = r.events.iter().map(|e| e.kind.as_str()).collect();
-    let replaced = kinds.iter().position(|k| *k == "plane_replaced");
-    let saved: Vec<usize> = (0..kinds.len())
-        .filter(|&i| kinds[i] == "plane_saved")
-        .collect();
-    assert!(
-        replaced.is_some_and(|i| saved.len() == 2 && saved[0] < i && i < saved[1]),
-        "{kinds:?}"
-    );
+    assert!(!kinds.contains(&"plane_replaced"), "{kinds:?}");
+    let first = r
+        .events
+        .iter()
+        .find(|e| e.kind == "plane_saved")
+        .expect("a first face");
+    assert_eq!(first.detail["from"], "pointing ray", "{:?}", first.detail);
     assert_eq!(c.outcome, Outcome::Success, "{:?}", c.detail);
     let e = c.errors_mm.unwrap();
     assert!(e.iter().all(|e| *e < SUCCESS_MM), "corners {e:?} mm");
@@ -408,17 +433,13 @@ fn taught_with_one_move(seed: u64, want: (&str, &str)) -> serde_json::Value {
 // TOUCH_M of the bench beside the part, so its seed is the bench pixel nearest the tip
 // (`seed::choose`), and the bench is parallel to the first face (the part's top): "the planes
 // are nearly parallel". The ray's hit, the pointing's other candidate, is the side face pointed
-// at: the second face moves there (`plane_moved`, to the pointing ray) and the path is right.
+// at: the second face moved there (`plane_moved`, to the pointing ray) and the path was right.
+// Since the touch rules of `teach::seed::choose`, the bench the ray rises away from is not
+// taken as touched in the first place: the second seed is the ray's hit, nothing moves (the
+// move to the ray stays in `teach::run`; no randomized fixed seed exercises it now).
 #[test]
 fn a_hover_near_a_surface_parallel_to_the_first_face_takes_the_rays_face() {
-    let moved = taught_with_one_move(306, ("structured_light", "hover"));
-    assert_eq!(moved["to"], "pointing ray", "{moved}");
-    assert!(
-        moved["reason"]
-            .as_str()
-            .is_some_and(|m| m.contains("parallel")),
-        "{moved}"
-    );
+    assert_faces_from_the_ray(306, ("structured_light", "hover"));
 }
 
 // Tuning seed 77 (hover, contact holes): on the way from the first pointing into its fist, the
@@ -718,4 +739,20 @@ fn a_finger_pointing_down_from_a_bent_wrist_points_away() {
 fn a_pointing_survives_a_joint_coming_back_low_and_an_idle_hands_misreads() {
     teaches(188, "footprint", "hover");
     teaches(273, "random_flying", "hover");
+}
+
+// Two hovering fingers, each near a surface it does not point at, pointing down at the bench
+// past it; the surface within 4 cm of the tip was taken as touched over the ray's hit on the
+// bench, and the part's top, parallel to the bench 20 cm above it, was taught as the second
+// face: paths 196 and 211 mm off, written as if true. Held-out seed 31282 (contact holes, the
+// silhouette's mixed pixels at 49 %): the "surface" 1.7 cm from the tip was the mixed pixels
+// around the finger that survived into the normal frame, lone samples without a normal
+// (`teach::seed::nearest_surface` now takes only pixels with one). Held-out 31448 (structured
+// light): the tip 2 cm past the part's top edge; the ray, pointing down, crosses the top's
+// plane where the camera sees the part's side behind it (`passes_beyond`). Both teach the
+// bench now (0.3 / 4.2 and 2.8 / 4.8 mm). The README says so beside the held-out figures.
+#[test]
+fn a_hovering_finger_near_a_surface_it_does_not_point_at_takes_the_rays_face() {
+    teaches(31282, "contact_holes", "hover");
+    teaches(31448, "structured_light", "hover");
 }

@@ -338,6 +338,16 @@ fn the_palm_radius_in_pixels_runs_short_by_what_the_arm_circle_adds_back() {
     );
 }
 
+/// The gestures scene's frame at 0.65 s (its right hand a fist at 0.8 m), its intrinsics and
+/// the default hand settings.
+fn gestures_fist() -> (Intrinsics, HandParams, pointpath::scene::RenderedFrame) {
+    let mut s = Scene::builtin("gestures").unwrap();
+    let rf = s.render((30.0 * 0.65) as usize);
+    let right = rf.truth.hands.iter().find(|h| h.side == "right").unwrap();
+    assert_eq!(right.gesture, "fist");
+    (s.intrinsics, HandParams::default(), rf)
+}
+
 /// The skeleton's hand joint is measured on the hand: a palm whose depth lies further from the
 /// joint's than the joint's jitter allows (3σ and the hand's thickness,
 /// `hand::PALM_DEPTH_OF_JOINT_M`; more for an inferred joint) is a surface the band took at
@@ -348,12 +358,8 @@ fn the_palm_radius_in_pixels_runs_short_by_what_the_arm_circle_adds_back() {
 #[test]
 fn a_palm_far_from_the_joints_depth_is_not_the_hand() {
     use pointpath::hand::{PALM_DEPTH_OF_INFERRED_JOINT_M, PALM_DEPTH_OF_JOINT_M};
-    let mut s = Scene::builtin("gestures").unwrap();
-    let k = s.intrinsics;
-    let p = HandParams::default();
-    let rf = s.render((30.0 * 0.65) as usize);
+    let (k, p, rf) = gestures_fist();
     let right = rf.truth.hands.iter().find(|h| h.side == "right").unwrap();
-    assert_eq!(right.gesture, "fist");
     let palm = right.palm;
     let found = |dz: f64, state: TrackingState| {
         let mut f = rf.frame.clone();
@@ -384,4 +390,35 @@ fn a_palm_far_from_the_joints_depth_is_not_the_hand() {
         found(dz, TrackingState::Inferred).is_some(),
         "{dz} m behind, inferred"
     );
+}
+
+/// A palm at the skeleton's hand joint is a hand's size (`hand::MAX_PALM_R_M`): the gestures
+/// scene's fist at 0.8 m is found with a palm under it; a plate 30 cm square held 12 cm in
+/// front of the fist, over its joint's pixel (a workpiece's corner nearer than the hand, tuning
+/// seed 551), is within the joint's depth limit, but its empty circle is the plate's, and it is
+/// no hand: no detection at the joint rather than a plate read as a pointing hand.
+#[test]
+fn a_palm_larger_than_a_hand_is_not_the_hand() {
+    use pointpath::hand::MAX_PALM_R_M;
+    let (k, p, rf) = gestures_fist();
+    let at_joint = |f: &Frame| {
+        detect(f, &k, &p)
+            .into_iter()
+            .find(|d| d.source == HandSource::Right)
+    };
+    let fist = at_joint(&rf.frame).expect("the fist");
+    assert!(fist.palm_r_m < MAX_PALM_R_M, "{}", fist.palm_r_m);
+    let joint = rf.frame.bodies[0].joints["HandRight"].p;
+    let z = joint[2] - 0.12;
+    let mut plate = rf.frame.clone();
+    for v in 0..k.height {
+        for u in 0..k.width {
+            let (x, y) = ((u as f64 - k.cx) / k.fx * z, (v as f64 - k.cy) / k.fy * z);
+            if (x - joint[0]).abs() <= 0.15 && (y - joint[1]).abs() <= 0.15 {
+                plate.depth[(v * k.width + u) as usize] = (z * 1000.0) as u16;
+            }
+        }
+    }
+    let got = at_joint(&plate);
+    assert!(got.is_none(), "a palm of {:?} m", got.map(|d| d.palm_r_m));
 }

@@ -126,7 +126,17 @@ pub enum EdgeError {
     },
     #[error("an end of the edge is not seen: a face's pixels beside it run into pixels without depth {short_mm:.0} mm before the two faces stop meeting (a hole or a shadow in the depth there): point again, or move the camera so that the whole edge is in view")]
     EndNotSeen { short_mm: f64 },
+    #[error("the edge found runs {edge_mm:.0} mm, under half of the {face_mm:.0} mm its faces run along it: the two regions touch over only part of it (holes or a gap along the contact): point again, or at faces that meet along their length")]
+    ShortOfFaces { edge_mm: f64, face_mm: f64 },
 }
+
+/// An edge covers at least this fraction of the extent along it of the face that runs along it
+/// least (2nd–98th percentile of its pixels' positions along the line). A box's, an angle's
+/// or a step's faces run the whole edge, so that the accurate ends cover a median 0.97 of the
+/// reference segment on the real boxes of `mosd_boxes_learn`. Held-out seed 31319 (an angle's
+/// web at 2.2 m, contact holes) gave an edge of 18 points, 51 mm of the web's 360 mm, and a
+/// path whose one end was 302 mm off.
+pub const MIN_EDGE_OF_FACE: f64 = 0.5;
 
 /// An end read where a face runs into pixels without depth ([`ends::ExtentEnds::seen`]) may
 /// lie at most this many pixels short of the edge points' trimmed extent (where the two
@@ -239,6 +249,26 @@ pub fn find_edge(
         }
     }
     let (t_lo, t_hi) = (te[0], te[1]);
+    // Two faces that meet along an edge run along it about as far as it does (the smaller one,
+    // at least): an edge over a small part of both faces' extent along it is a few pixels where
+    // two regions touch, not the edge they share, and its path would cover a fraction of it.
+    let along = |r: &Region| {
+        let mut t: Vec<f64> = (0..r.mask.len())
+            .filter(|&i| r.mask[i] && nf.vertices[i][3] > 0.0)
+            .map(|i| al.param(line::arr(line::vertex(nf.vertices[i]))))
+            .collect();
+        t.sort_by(f64::total_cmp);
+        (!t.is_empty()).then(|| line::quantile(&t, 0.98) - line::quantile(&t, 0.02))
+    };
+    if let (Some(ea), Some(eb)) = (along(a), along(b)) {
+        let face = ea.min(eb);
+        if t_hi - t_lo < MIN_EDGE_OF_FACE * face {
+            return Err(EdgeError::ShortOfFaces {
+                edge_mm: (t_hi - t_lo) * 1000.0,
+                face_mm: face * 1000.0,
+            });
+        }
+    }
     let accurate = line::ordered(&nf.k, al, t_lo, t_hi);
     Ok(EdgeResult {
         planes: [fa, fb],

@@ -156,6 +156,11 @@ pub(super) fn analyse(
         return None;
     }
     let zp = palm_depth(frame, k, &sh, &pc)?;
+    // A palm at the skeleton's hand joint is a hand's size: a larger empty circle is a surface
+    // the hand's band took with it (a workpiece's face nearer than the hand, tuning seed 551).
+    if anchor.is_some() && pc.r * zp / k.fx > MAX_PALM_R_M {
+        return None;
+    }
     let (gx, gy) = (pc.cx + roi.x0 as f64, pc.cy + roi.y0 as f64);
     let wd = arm_direction(wrist, &sh, &pc, [gx, gy]);
     let palm_p = k.deproject(gx, gy, zp);
@@ -231,6 +236,16 @@ pub(super) fn analyse(
             .collect(),
     })
 }
+
+/// The largest palm radius of a hand at a skeleton joint, metres: the palm's largest empty
+/// circle is about half the palm's width (7–9.5 cm drawn, after the adult range in
+/// `scene::random`), a fist's about 5 cm; 7 cm leaves 2 cm for the silhouette's mixed pixels and
+/// noise. Of 6402 detections within 8 cm of the true palm (tuning seeds 40–55) the median
+/// radius was 3.9 cm and the 90th percentile 4.9 cm; the 4.7 % above 7 cm were hands merged
+/// with what they stood before (thighs, the bench), as was a 9.5 cm palm at tuning seed 551
+/// whose band took the workpiece's corner 19 cm in front of the joint and read it as a
+/// pointing finger: a plane taught where nobody pointed, and a path 204 mm off.
+pub const MAX_PALM_R_M: f64 = 0.07;
 
 /// Fills the hand mask's no-data pixels that the hand surrounds: holes (no-data pixels not
 /// connected to the ROI's border through non-hand pixels) and the one-pixel streaks a

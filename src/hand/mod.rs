@@ -17,7 +17,7 @@ mod roi;
 pub mod track;
 
 pub use blobs::{SECOND_HAND_M, SECOND_HAND_PALM_RATIO};
-pub use fingertips::merge_rois;
+pub use fingertips::{merge_rois, MAX_PALM_R_M};
 pub use roi::{PALM_DEPTH_OF_INFERRED_JOINT_M, PALM_DEPTH_OF_JOINT_M};
 
 use crate::background::Background;
