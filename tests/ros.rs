@@ -546,7 +546,25 @@ fn edge_and_hand_write_mcap_recordings_with_their_markers() {
     for t in ["/pointpath/depth", "/pointpath/display", "/pointpath/hand"] {
         assert_eq!(c[t], 10, "{t}: {c:?}");
     }
-    assert!(c["/pointpath/events"] >= 1, "the gesture changes: {c:?}");
+    // Nobody gestures in these frames (the cardboard box scene's first 10: both hands lowered,
+    // hidden behind the box), so there is no gesture event. (The detector once read a `fist`
+    // here: a 10 cm "palm" at the hidden hand's joint, the box's surface, which a palm over
+    // `hand::MAX_PALM_R_M` no longer is.)
+    assert_eq!(c.get("/pointpath/events"), None, "{c:?}");
+    // The gestures scene's first second: its hands raise and a gesture is published, an event.
+    let g = dir.path().join("g");
+    run(Command::new(bin)
+        .args(["render", "gestures", "--frames", "30", "--out"])
+        .arg(&g));
+    let gm = dir.path().join("gestures.mcap");
+    run(Command::new(bin)
+        .args(["hand", "--backend", "cpu"])
+        .arg(&g)
+        .arg("--mcap")
+        .arg(&gm));
+    let c = count(&gm);
+    assert_eq!(c["/pointpath/hand"], 30, "{c:?}");
+    assert!(c["/pointpath/events"] >= 1, "the gesture published: {c:?}");
     // edge on a session of the built-in scene: the averaged frames, the picture, planes, edge.
     run(Command::new(bin)
         .args(["render", "cardboard_box", "--frames", "5", "--out"])
