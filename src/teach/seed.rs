@@ -249,9 +249,9 @@ pub const RAY_SLACK_M: f64 = 0.03;
 /// side the camera sees). A touching finger points into its face, at 20–90° in the randomized
 /// draws, or lies along it when foreshortened (0°), and a hold's mean ray is off by at most
 /// 4.4° (see [`RAY_CONE_DEG`]). A finger hovering beside the face it does not point at, near
-/// an edge, points away from it: held-out seed 31448 (pointing down at the bench 22 cm below
-/// with the tip 2 cm from the part's side) rose 27° away from the side, which was taken as
-/// touched and snapped onto the part's top; the path was 211 mm off.
+/// an edge, points away from it: on held-out seed 10000 the first ray rose 28° from the front
+/// face beside the finger, which was taken as touched (a later give-way mended it), and on
+/// tuning seeds 3 and 306 the ray rose away from the face just taught and from the bench.
 pub const TOUCH_LEAVE_DEG: f64 = 15.0;
 
 /// The unit mean of the normals (facing the camera) in the `patch`×`patch` pixels around `px`,
@@ -339,13 +339,12 @@ pub struct Choice {
 /// [`TOUCH_M`] of the tip or the hit is at most [`RAY_SLACK_M`] farther than the nearest one;
 /// else the surface pixel nearest the fingertip in 3D, unless the ray rises away from it by more
 /// than [`TOUCH_LEAVE_DEG`] or crosses its plane beyond the face's edge (then the ray's hit);
-/// `None` when there is neither (the ray
-/// meets no surface within its 1.5 m march and none lies within [`TOUCH_M`] of the tip: the
-/// surface behind the fingertip's own pixel is then a guess, and on tuning seed 329 it was the
-/// wall 2 m behind a hand pointing away, taught as a face). The seed is labelled a fingertip
-/// seed within [`TOUCH_M`] of the tip. Near a face's edge, a finger a few centimetres off is
-/// about as near the other face, while its direction names the face it points at. Neither
-/// candidate lies on the operator's `trunk`.
+/// `None` when there is neither (the ray meets no surface within its 1.5 m march and none lies
+/// within [`TOUCH_M`] of the tip: the surface behind the fingertip's own pixel is then a guess,
+/// and on tuning seed 329 it was the wall 2 m behind a hand pointing away, taught as a face).
+/// The seed is labelled a fingertip seed within [`TOUCH_M`] of the tip. Near a face's edge, a
+/// finger a few centimetres off is about as near the other face, while its direction names the
+/// face it points at. Neither candidate lies on the operator's `trunk`.
 pub fn choose(
     nf: &NormalFrame,
     tip_p: [f64; 3],
