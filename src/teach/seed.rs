@@ -271,24 +271,27 @@ fn patch_normal(nf: &NormalFrame, px: [f64; 2], patch: i64) -> Option<nalgebra::
     s.try_normalize(1e-9)
 }
 
-/// Whether a ray along unit `dir` rises away from the surface at `px` by more than
-/// [`TOUCH_LEAVE_DEG`]: its normal (5×5 pixels' mean, facing the camera) and the ray make an
-/// angle under 90° − that.
-fn leaves(nf: &NormalFrame, px: [f64; 2], dir: [f64; 3]) -> bool {
-    patch_normal(nf, px, 5)
-        .is_some_and(|n| n.dot(&nalgebra::Vector3::from(dir)) > TOUCH_LEAVE_DEG.to_radians().sin())
+/// Whether a ray along unit `dir` rises away from a surface of unit normal `n` (facing the
+/// camera) by more than [`TOUCH_LEAVE_DEG`]: the two make an angle under 90° − that.
+fn leaves(n: &nalgebra::Vector3<f64>, dir: [f64; 3]) -> bool {
+    n.dot(&nalgebra::Vector3::from(dir)) > TOUCH_LEAVE_DEG.to_radians().sin()
 }
 
-/// Whether a ray from `tip` along unit `dir`, going into the plane of the surface at `px` (its
-/// 5×5 pixels' mean normal there) at more than [`TOUCH_LEAVE_DEG`], crosses that plane where
+/// Whether a ray from `tip` along unit `dir`, going into the plane of the surface at `px` (of
+/// unit normal `n`, facing the camera) at more than [`TOUCH_LEAVE_DEG`], crosses that plane where
 /// the camera sees past it: the 3×3 pixels' vertices around the crossing's pixel lie behind the
 /// plane (median) by more than 3σ of the sensor's noise there, at least 1 cm. The face ends
 /// before the ray meets it: the finger is beyond the face's edge, not on it (held-out seed
 /// 31448: a finger 2 cm past the part's top edge pointing down at the bench 22 cm below; the
 /// top was taken as touched and the path was 211 mm off). Where the crossing has no depth (the
 /// hand has hidden it since the start) nothing says the face is not there: false.
-fn passes_beyond(nf: &NormalFrame, px: [f64; 2], tip: [f64; 3], dir: [f64; 3]) -> bool {
-    let (Some(n), Some(p)) = (patch_normal(nf, px, 5), vertex_at(nf, px)) else {
+fn passes_beyond(
+    nf: &NormalFrame,
+    (px, n): ([f64; 2], &nalgebra::Vector3<f64>),
+    tip: [f64; 3],
+    dir: [f64; 3],
+) -> bool {
+    let Some(p) = vertex_at(nf, px) else {
         return false;
     };
     let (p, tip_v, d) = (
@@ -361,9 +364,11 @@ pub fn choose(
     let dir = (l > 1e-4).then(|| [d[0] / l, d[1] / l, d[2] / l]);
     let ray = dir.and_then(|dir| ray_to_surface(nf, tip_p, dir, trunk));
     // A surface the ray rises away from, or whose plane it crosses beyond the face's edge, is
-    // not the one touched.
+    // not the one touched (its normal: the 5×5 pixels' mean there).
     let touched = nearest.filter(|(px, _)| {
-        !dir.is_some_and(|dir| leaves(nf, *px, dir) || passes_beyond(nf, *px, tip_p, dir))
+        let n = patch_normal(nf, *px, 5);
+        !dir.zip(n)
+            .is_some_and(|(dir, n)| leaves(&n, dir) || passes_beyond(nf, (*px, &n), tip_p, dir))
     });
     let ray_seed = ray.map(|(px, s)| {
         let from = if s <= TOUCH_M {
