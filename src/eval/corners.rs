@@ -46,6 +46,9 @@ pub struct CornerErrors {
     /// run the seam the wrong way, so this counts as an error, and the distances above are
     /// measured start to start regardless.
     pub swapped: bool,
+    /// Each found end's offset along the true edge from its true corner, mm: positive past the
+    /// corner (the path runs on beyond the workpiece), negative short of it (start, end).
+    pub along_mm: [f64; 2],
 }
 
 impl CornerErrors {
@@ -60,10 +63,17 @@ impl CornerErrors {
 pub fn corner_errors(start: [f64; 3], end: [f64; 3], t: &Truth) -> CornerErrors {
     let straight = dist(start, t.start) + dist(end, t.end);
     let crossed = dist(start, t.end) + dist(end, t.start);
+    // The true edge's unit direction, start to end (zero for a degenerate truth).
+    let len = dist(t.start, t.end);
+    let u: [f64; 3] = std::array::from_fn(|k| (t.end[k] - t.start[k]) / len.max(1e-12));
+    let along = |p: [f64; 3], c: [f64; 3], out: f64| {
+        out * (0..3).map(|k| (p[k] - c[k]) * u[k]).sum::<f64>() * 1000.0
+    };
     CornerErrors {
         start_mm: dist(start, t.start) * 1000.0,
         end_mm: dist(end, t.end) * 1000.0,
         swapped: crossed < straight,
+        along_mm: [along(start, t.start, -1.0), along(end, t.end, 1.0)],
     }
 }
 
@@ -264,4 +274,27 @@ pub fn plot(rows: &[Stats]) -> Result<Vec<u8>, String> {
 pub fn teach_errors(r: &crate::teach::run::TeachResult, t: &Truth) -> Option<CornerErrors> {
     let s = r.edge.as_ref()?.segment(Method::Accurate);
     Some(corner_errors(s.start, s.end, t))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A found segment 3 mm short at its start and 5 mm long at its end, each also 4 mm off the
+    /// line: distances 5 and √41 mm, offsets along −3 and +5 mm.
+    #[test]
+    fn the_ends_offsets_along_the_edge_are_signed_past_and_short() {
+        let t = Truth {
+            planes: vec![],
+            start: [0.0, 0.0, 1.0],
+            end: [0.4, 0.0, 1.0],
+            frames: vec![],
+            seam: None,
+        };
+        let c = corner_errors([0.003, 0.004, 1.0], [0.405, 0.0, 1.004], &t);
+        assert!((c.start_mm - 5.0).abs() < 1e-9 && (c.end_mm - 41f64.sqrt()).abs() < 1e-9);
+        assert!((c.along_mm[0] + 3.0).abs() < 1e-9, "{:?}", c.along_mm);
+        assert!((c.along_mm[1] - 5.0).abs() < 1e-9, "{:?}", c.along_mm);
+        assert!(!c.swapped);
+    }
 }

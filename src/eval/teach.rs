@@ -72,6 +72,9 @@ pub struct Case {
     pub outcome: Outcome,
     /// Corner errors (start, end) when an edge was found, mm.
     pub errors_mm: Option<[f64; 2]>,
+    /// Each end's offset along the true edge (start, end), mm: positive past the true corner,
+    /// negative short of it ([`super::corners::CornerErrors::along_mm`]).
+    pub along_mm: Option<[f64; 2]>,
     /// The last error event's message, for failures.
     pub detail: Option<String>,
 }
@@ -167,6 +170,10 @@ pub fn run_one_with_result(
         return Err(format!("seed {seed}: {e}"));
     }
     let (outcome, errors_mm, detail) = score(&r, &scene);
+    let along_mm = r.edge.as_ref().map(|e| {
+        let s = e.segment(Method::Accurate);
+        corner_errors(s.start, s.end, &scene.truth_header()).along_mm
+    });
     let case = Case {
         seed,
         sensor: rs.sensor.name(),
@@ -177,6 +184,7 @@ pub fn run_one_with_result(
         raised_from_start: rs.raised_from_start,
         outcome,
         errors_mm,
+        along_mm,
         detail,
     };
     Ok((case, r))
@@ -209,6 +217,9 @@ pub struct Row {
     pub mean_mm: f64,
     pub mean_3sigma_mm: f64,
     pub p95_mm: f64,
+    /// The successes' ends' mean offset along the true edge, mm: positive where the paths run
+    /// on past the true corners, negative where they stop short (a bias the errors above hide).
+    pub along_mean_mm: f64,
     /// Failures by cause, in [`Outcome::ALL`] order (success excluded).
     pub failures: Vec<(String, usize)>,
 }
@@ -233,6 +244,11 @@ fn row(group: String, cases: &[&Case]) -> Row {
         .iter()
         .filter(|c| c.outcome == Outcome::Success)
         .count();
+    let along: Vec<f64> = cases
+        .iter()
+        .filter(|c| c.outcome == Outcome::Success)
+        .flat_map(|c| c.along_mm.unwrap_or([f64::NAN; 2]))
+        .collect();
     Row {
         group,
         cases: cases.len(),
@@ -245,6 +261,11 @@ fn row(group: String, cases: &[&Case]) -> Row {
             mean + 3.0 * var.sqrt()
         },
         p95_mm: p95,
+        along_mean_mm: if along.is_empty() {
+            f64::NAN
+        } else {
+            along.iter().sum::<f64>() / along.len() as f64
+        },
         failures: Outcome::ALL[1..]
             .iter()
             .map(|o| {
@@ -291,18 +312,19 @@ pub fn rows(cases: &[Case]) -> Vec<Row> {
 pub fn table(cases: &[Case]) -> String {
     let rs = rows(cases);
     let mut s = format!(
-        "{:<30} {:>6} {:>9} {:>9} {:>10} {:>8}\n",
-        "group", "cases", "success", "mean mm", "mean+3σ", "p95 mm"
+        "{:<30} {:>6} {:>9} {:>9} {:>10} {:>8} {:>12}\n",
+        "group", "cases", "success", "mean mm", "mean+3σ", "p95 mm", "ends along"
     );
     for r in &rs {
         s += &format!(
-            "{:<30} {:>6} {:>8.1}% {:>9.2} {:>10.2} {:>8.2}\n",
+            "{:<30} {:>6} {:>8.1}% {:>9.2} {:>10.2} {:>8.2} {:>+12.2}\n",
             r.group,
             r.cases,
             100.0 * r.rate,
             r.mean_mm,
             r.mean_3sigma_mm,
-            r.p95_mm
+            r.p95_mm,
+            r.along_mean_mm
         );
     }
     s += "\nfailures by cause (all cases):\n";
