@@ -3,7 +3,7 @@
 //! score the result. A teach-in succeeds when its path exists, runs the right way and both
 //! corners are within [`SUCCESS_MM`] of the true ones; every failure is put down to one cause.
 
-use super::corners::corner_errors;
+use super::corners::{corner_errors, CornerErrors};
 use crate::edge::Method;
 use crate::scene::random::{generate, RandomScene};
 use crate::scene::record::SceneSource;
@@ -79,8 +79,9 @@ pub struct Case {
     pub detail: Option<String>,
 }
 
-/// Scores a finished teach-in against the scene's truth.
-pub fn score(r: &TeachResult, scene: &Scene) -> (Outcome, Option<[f64; 2]>, Option<String>) {
+/// Scores a finished teach-in against the scene's truth: the outcome, the accurate segment's
+/// corner errors where an edge was found, and the last error's message.
+pub fn score(r: &TeachResult, scene: &Scene) -> (Outcome, Option<CornerErrors>, Option<String>) {
     let truth = scene.truth_header();
     let last_error = r
         .events
@@ -104,7 +105,7 @@ pub fn score(r: &TeachResult, scene: &Scene) -> (Outcome, Option<[f64; 2]>, Opti
             Some(m) if m.contains("plane") || m.contains("region") => Outcome::SeedInvalid,
             _ => Outcome::NoGesture,
         };
-        return (outcome, errors.map(|c| c.both()), last_error);
+        return (outcome, errors, last_error);
     }
     // Each saved plane against the true faces: a right plane is one of them (a first face
     // that gave way to its pointing's other candidate is saved after the face beside it, so
@@ -128,7 +129,7 @@ pub fn score(r: &TeachResult, scene: &Scene) -> (Outcome, Option<[f64; 2]>, Opti
         if angle > 10.0 || off > 0.02 {
             return (
                 Outcome::WrongPlane,
-                errors.map(|c| c.both()),
+                errors,
                 Some(format!(
                     "a saved plane is {angle:.1}° and {:.0} mm off the nearest true face",
                     off * 1000.0
@@ -138,9 +139,9 @@ pub fn score(r: &TeachResult, scene: &Scene) -> (Outcome, Option<[f64; 2]>, Opti
     }
     let c = errors.expect("a path has an edge");
     if c.swapped || c.start_mm > SUCCESS_MM || c.end_mm > SUCCESS_MM {
-        return (Outcome::Inaccurate, Some(c.both()), None);
+        return (Outcome::Inaccurate, Some(c), None);
     }
-    (Outcome::Success, Some(c.both()), None)
+    (Outcome::Success, Some(c), None)
 }
 
 /// Teaches the randomized scene of `seed` and scores it.
@@ -169,11 +170,8 @@ pub fn run_one_with_result(
     if let Some(e) = stopped {
         return Err(format!("seed {seed}: {e}"));
     }
-    let (outcome, errors_mm, detail) = score(&r, &scene);
-    let along_mm = r.edge.as_ref().map(|e| {
-        let s = e.segment(Method::Accurate);
-        corner_errors(s.start, s.end, &scene.truth_header()).along_mm
-    });
+    let (outcome, errors, detail) = score(&r, &scene);
+    let (errors_mm, along_mm) = (errors.map(|c| c.both()), errors.map(|c| c.along_mm));
     let case = Case {
         seed,
         sensor: rs.sensor.name(),
