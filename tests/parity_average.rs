@@ -1,4 +1,6 @@
-//! GPU average.wgsl vs its CPU reference on fresh random frames with holes.
+//! GPU average.wgsl vs its CPU reference on fresh random frames with holes, and on one scene seen
+//! again and again with flying-pixel outliers in a random few of its samples (so that pixels
+//! with none, one and several outliers all occur).
 //! Tolerance: the mean is f32(sum)/f32(n); Vulkan allows 2.5 ULP for f32 division, so values may
 //! differ by a few ULP (≤ 1e-6 relative, under 0.005 mm at 4.5 m). Validity must match exactly.
 
@@ -26,8 +28,25 @@ fn average_matches_cpu_on_random_frames_with_holes() {
             let mut g = FramePipeline::new(ctx.clone(), k, cfg).unwrap();
             let mut c = CpuPreprocessor::new(k, cfg).unwrap();
             // Push more frames than the ring holds, checking after each (partial ring too).
-            for f in 0..frames + 2 {
-                let d = common::random_depth(w, h, seed * 100 + f as u64);
+            let still = common::random_depth(w, h, seed * 100 + 99);
+            let mut r = pointpath::rng::Rng::new(&[seed, frames as u64, 5]);
+            for f in 0..2 * (frames + 2) {
+                let d = if f < frames + 2 {
+                    common::random_depth(w, h, seed * 100 + f as u64)
+                } else {
+                    still
+                        .iter()
+                        .map(|&z| {
+                            let fly = r.uniform() < 0.2;
+                            let by = 20.0 + r.uniform() * 1500.0;
+                            if fly && z > 0 {
+                                (z as f64 + by).min(65000.0) as u16
+                            } else {
+                                z
+                            }
+                        })
+                        .collect()
+                };
                 g.push(&d).unwrap();
                 c.push(&d).unwrap();
                 let want = Want {
