@@ -509,6 +509,17 @@ fn far_edge_ends_stop_at_the_corner() {
     teaches(30269, "structured_light", "touch");
 }
 
+// A silhouette corner's end fell short where one flying sample of a pixel's five, averaged
+// into the normal frame, moved the face's last pixels 10–25 cm off its plane: the lateral
+// jitter moves the silhouette frame to frame, so pixels 1–2 px inside it are flying pixels in
+// some frames, and both faces' pixels stopped 2–3 px before the corner. Tuning seed 712
+// (contact holes, hover) wrote its start 14.2 mm short; the average now leaves a lone sample
+// over 1/12 of the pixel's median out (`cpu::average::KEEP_DIV`) and the start is 4.0 mm off.
+#[test]
+fn a_silhouette_corner_is_not_cut_short_by_one_flying_sample_in_the_average() {
+    teaches(712, "contact_holes", "hover");
+}
+
 // Held-out seed 30261 (structured light) wrote a path whose end was 42 mm short of the box's
 // corner: the side face's pixels stop in the band without depth beside its silhouette, and the
 // shorter face's extent was taken, as for a face against the bench. At a convex edge, a face
