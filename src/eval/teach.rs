@@ -223,9 +223,13 @@ pub struct Row {
 }
 
 fn row(group: String, cases: &[&Case]) -> Row {
-    let ok: Vec<f64> = cases
+    let succ: Vec<&Case> = cases
         .iter()
+        .copied()
         .filter(|c| c.outcome == Outcome::Success)
+        .collect();
+    let ok: Vec<f64> = succ
+        .iter()
         .flat_map(|c| c.errors_mm.unwrap_or([f64::NAN; 2]))
         .collect();
     let n = ok.len().max(1) as f64;
@@ -238,13 +242,9 @@ fn row(group: String, cases: &[&Case]) -> Row {
     } else {
         sorted[((sorted.len() - 1) as f64 * 0.95).round() as usize]
     };
-    let successes = cases
+    let successes = succ.len();
+    let along: Vec<f64> = succ
         .iter()
-        .filter(|c| c.outcome == Outcome::Success)
-        .count();
-    let along: Vec<f64> = cases
-        .iter()
-        .filter(|c| c.outcome == Outcome::Success)
         .flat_map(|c| c.along_mm.unwrap_or([f64::NAN; 2]))
         .collect();
     Row {
