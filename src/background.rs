@@ -307,6 +307,11 @@ impl Background {
             .collect()
     }
 
+    /// True when the model holds a surface at pixel `i` (it has seen one there, unoccluded).
+    pub fn knows(&self, i: usize) -> bool {
+        self.mean[i] != 0.0
+    }
+
     /// True when depth `d` (mm) at pixel `i` stands in front of the background (a pixel with no
     /// background yet counts as in front).
     pub fn in_front(&self, i: usize, d: u16) -> bool {

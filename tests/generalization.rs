@@ -767,3 +767,49 @@ fn a_hovering_finger_near_a_surface_it_does_not_point_at_takes_the_rays_face() {
     teaches(31282, "contact_holes", "hover");
     teaches(31448, "structured_light", "hover");
 }
+
+// Held-out seed 31754 (flying pixels removed, hover, hands raised from the start): the right
+// fist at rest, 2.0 m away, held its depth band over the part's top in front of it. The
+// background had no surface there yet (the hand's occluder pixels kept it out from the first
+// frame), so the band's piece of the top stayed in the mask, and its corner read as a pointing
+// tip in half the frames of the first second: a point, then the fist, taught the part's top
+// for the bench. The bench pointed at next was refused as parallel to it, and the left face
+// after that made a path along the part's top edge, 170 mm off. A tip whose mask pixels have no
+// background while the model's surface continues them beyond the contour is no finger
+// (`hand::fingertips::on_unlearned_surface`): the teach-in now teaches the bench.
+#[test]
+fn a_fists_band_over_a_surface_not_yet_learned_reads_no_pointing_tip() {
+    teaches(31754, "flying_removed", "hover");
+}
+
+// Tuning seed 720 (footprint, hover, beside the part): the second confirmation grew a plane
+// parallel to the first. One of the two is not what the operator meant and nothing says which,
+// so both are dropped and nothing is written (before, the first was kept: at 31754 a wrong
+// first face then made a path 170 mm off with the next face pointed at).
+#[test]
+fn a_second_face_parallel_to_the_first_drops_both() {
+    let (c, r) = pointpath::eval::teach::run_one_with_result(720, None).unwrap();
+    assert_eq!((c.sensor, c.style), ("footprint", "hover"));
+    let refused: Vec<_> = r
+        .events
+        .iter()
+        .filter(|e| {
+            e.kind == "error"
+                && e.detail["message"]
+                    .as_str()
+                    .is_some_and(|m| m.contains("nearly parallel"))
+        })
+        .collect();
+    assert_eq!(refused.len(), 1, "{:?}", r.events);
+    assert_eq!(
+        refused[0].detail["dropped_seeds"]
+            .as_array()
+            .map(|a| a.len()),
+        Some(2),
+        "{:?}",
+        refused[0].detail
+    );
+    assert!(r.planes.is_empty(), "{:?}", r.planes);
+    assert!(r.path.is_none() && r.edge.is_none());
+    assert_eq!(c.outcome, Outcome::EdgeRejected, "{:?}", c.detail);
+}

@@ -101,6 +101,8 @@ pub fn score(r: &TeachResult, scene: &Scene) -> (Outcome, Option<CornerErrors>, 
     if r.path.is_none() {
         let outcome = match &last_error {
             Some(m) if seed_msg(m) => Outcome::SeedInvalid,
+            // Parallel faces drop both (`teach::run`): an edge refused, however few are left.
+            Some(m) if m.contains("nearly parallel") => Outcome::EdgeRejected,
             Some(_) if saved + 1 >= 2 || r.edge.is_some() => Outcome::EdgeRejected,
             Some(m) if m.contains("plane") || m.contains("region") => Outcome::SeedInvalid,
             _ => Outcome::NoGesture,

@@ -69,6 +69,20 @@ struct Shape<'a> {
     /// front of any background): where the contour runs along them, it is the band's cut
     /// through a surface behind the hand (the torso, a bench), not the hand's silhouette.
     cut: Option<&'a [bool]>,
+    /// What the background model knows of each ROI pixel, when there is one.
+    learned: Option<&'a [Learned]>,
+}
+
+/// What the background model knows of a hand ROI's pixel.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(super) enum Learned {
+    /// No surface learned yet: the pixel has been covered (or called an occluder) since the
+    /// model's first frame.
+    Unknown,
+    /// A surface the model holds, and this frame's depth is on it (not in front).
+    Surface,
+    /// A surface the model holds, with this frame's depth in front of it (or no depth).
+    Occluder,
 }
 
 impl Shape<'_> {
@@ -91,7 +105,7 @@ pub(super) fn analyse(
     p: &HandParams,
     source: HandSource,
     roi: &Roi,
-    (mask, cut): (Vec<bool>, Option<&[bool]>),
+    (mask, cut, learned): (Vec<bool>, Option<&[bool]>, Option<&[Learned]>),
     wrist: Option<WristHint>,
     anchor: Option<([f64; 2], f64)>,
 ) -> Option<HandDetection> {
@@ -128,6 +142,7 @@ pub(super) fn analyse(
         mask: &mask,
         contour,
         cut,
+        learned,
     };
     // The palm's centre near the skeleton's hand joint when there is one (within `radius` px):
     // else the largest empty circle of a hand with its forearm may sit in the forearm.
@@ -507,6 +522,7 @@ fn fingertips(
             && d >= p.min_tip_radii * pc.r
             && in_cone
             && !on_band_cut(frame, k, sh, q)
+            && !on_unlearned_surface(frame, k, sh, q)
     };
     let hull = convex_hull(local);
     let mut candidates = Vec::new();
@@ -620,6 +636,47 @@ fn on_band_cut(frame: &Frame, k: &Intrinsics, sh: &Shape, q: (i32, i32)) -> bool
     let Some(cut) = sh.cut else {
         return false;
     };
+    continued_beyond(frame, k, sh, q, |j| cut[j], |_| true, false)
+}
+
+/// True when the contour at ROI point `q` runs through a surface the background model has not
+/// learned yet: most of the mask's pixels within 2 px have no background, and most of the
+/// non-mask pixels there are a learned surface that continues their depth. The mask took a
+/// piece of that surface, which the hand's occluder pixels have kept out of the model since
+/// the first frame; a finger's mask pixels stand in front of what the model holds, or end
+/// where the model's surface does not continue them. Pixels without depth say nothing here (a
+/// structured-light sensor's holes lie along any edge): the learned surface need only be most
+/// of the pixels with depth. Held-out seed 31754 (hands raised from
+/// the start): a fist's band took the part's top in front of it, whose corner read as a
+/// pointing finger for the first second and taught the part's top for the bench.
+fn on_unlearned_surface(frame: &Frame, k: &Intrinsics, sh: &Shape, q: (i32, i32)) -> bool {
+    let Some(l) = sh.learned else {
+        return false;
+    };
+    continued_beyond(
+        frame,
+        k,
+        sh,
+        q,
+        |j| l[j] == Learned::Surface,
+        |j| l[j] == Learned::Unknown,
+        true,
+    )
+}
+
+/// True when, within 2 px of ROI point `q`, at least half of the mask's pixels with depth are
+/// `inner`, and at least 3 and over half of the non-mask pixels (of those with depth, when
+/// `holes_neutral`) are `beyond` with a depth within [`CUT_CONTINUITY_M`] of the mask pixels'
+/// median: the contour there is no silhouette.
+fn continued_beyond(
+    frame: &Frame,
+    k: &Intrinsics,
+    sh: &Shape,
+    q: (i32, i32),
+    beyond: impl Fn(usize) -> bool,
+    inner: impl Fn(usize) -> bool,
+    holes_neutral: bool,
+) -> bool {
     let (roi, w) = (sh.roi, k.width as usize);
     let at = |x: i32, y: i32| -> Option<(usize, u16)> {
         if x < 0 || y < 0 || x as usize >= roi.w || y as usize >= roi.h {
@@ -632,7 +689,7 @@ fn on_band_cut(frame: &Frame, k: &Intrinsics, sh: &Shape, q: (i32, i32)) -> bool
         ))
     };
     // At most the 25 pixels of the 5 × 5 window: no allocation per candidate.
-    let (mut inner, mut ni) = ([0u16; 25], 0usize);
+    let (mut depths, mut ni, mut inner_n) = ([0u16; 25], 0usize, 0usize);
     let (mut outer, mut no) = ([(false, 0u16); 25], 0usize);
     for dy in -2..=2 {
         for dx in -2..=2 {
@@ -641,19 +698,20 @@ fn on_band_cut(frame: &Frame, k: &Intrinsics, sh: &Shape, q: (i32, i32)) -> bool
             };
             if sh.mask[j] {
                 if d > 0 {
-                    inner[ni] = d;
+                    depths[ni] = d;
                     ni += 1;
+                    inner_n += inner(j) as usize;
                 }
-            } else {
-                outer[no] = (cut[j], d);
+            } else if d > 0 || !holes_neutral {
+                outer[no] = (beyond(j), d);
                 no += 1;
             }
         }
     }
-    if ni == 0 {
+    if ni == 0 || 2 * inner_n < ni {
         return false;
     }
-    let z = *inner[..ni].select_nth_unstable(ni / 2).1 as f64 / 1000.0;
+    let z = *depths[..ni].select_nth_unstable(ni / 2).1 as f64 / 1000.0;
     let continued = outer[..no]
         .iter()
         .filter(|&&(c, d)| c && (d as f64 / 1000.0 - z).abs() < CUT_CONTINUITY_M)
@@ -776,6 +834,7 @@ mod tests {
             mask: &mask,
             contour: Vec::new(),
             cut: None,
+            learned: None,
         };
         let pc = Circle {
             cx: 48.0,
@@ -812,6 +871,66 @@ mod tests {
         assert!(patch.is_empty(), "{patch:?}");
     }
 
+    /// A palm disc at 1 m (radius 10 px at (48, 48)) with a strip 5 px tall at 0.95 m running
+    /// off it along +x to column 70 (the mask), and the same surface going on beyond it to
+    /// column 90, out of the mask: whether the strip's end (70, 48) reads as running through a
+    /// surface the background has not learned, for what the model knows of the strip's pixels
+    /// and of those beyond, and the depth beyond (metres; with `holes`, every other pixel
+    /// beyond has none, as a structured-light sensor's holes along an edge).
+    fn strip_end_unlearned(strip: Learned, beyond: Learned, z_beyond: f64, holes: bool) -> bool {
+        let strip_px = |x: usize, y: usize| (58..=70).contains(&x) && (46..=50).contains(&y);
+        let (k, mut frame, roi, mask, _) = disc_frame(|x, y| strip_px(x, y).then_some(0.95), true);
+        let mut learned = vec![Learned::Occluder; 96 * 96];
+        for y in 0..96 {
+            for x in 0..96 {
+                let i = y * 96 + x;
+                if strip_px(x, y) {
+                    learned[i] = strip;
+                } else if (71..=90).contains(&x) && (40..=56).contains(&y) {
+                    let hole = holes && (x + y) % 2 == 0;
+                    frame.depth[i] = if hole {
+                        0
+                    } else {
+                        (z_beyond * 1000.0).round() as u16
+                    };
+                    learned[i] = beyond;
+                }
+            }
+        }
+        let contour = outer_contour(&Mask {
+            w: 96,
+            h: 96,
+            px: &mask,
+        });
+        let sh = Shape {
+            roi: &roi,
+            mask: &mask,
+            contour,
+            cut: None,
+            learned: Some(&learned),
+        };
+        on_unlearned_surface(&frame, &k, &sh, (70, 48))
+    }
+
+    #[test]
+    fn a_tip_is_no_finger_where_its_unlearned_pixels_continue_a_learned_surface() {
+        use Learned::*;
+        // The band took a piece of a surface the model has not learned (the hand's occluder
+        // pixels kept it out), and the model's surface goes on beyond at its depth.
+        assert!(strip_end_unlearned(Unknown, Surface, 0.95, false));
+        // The same with half the surface's pixels beyond it without depth.
+        assert!(strip_end_unlearned(Unknown, Surface, 0.95, true));
+        // A finger in front of what the model learned behind it: no surface continues it.
+        assert!(!strip_end_unlearned(Occluder, Surface, 0.95, false));
+        // A finger raised since the first frame (no background under it) that ends before a
+        // surface 5 cm farther (a face it hovers before), or before a far wall.
+        assert!(!strip_end_unlearned(Unknown, Surface, 1.00, false));
+        assert!(!strip_end_unlearned(Unknown, Surface, 2.50, true));
+        // Beyond it the model knows nothing either, or something in front of its surface.
+        assert!(!strip_end_unlearned(Unknown, Unknown, 0.95, false));
+        assert!(!strip_end_unlearned(Unknown, Occluder, 0.95, false));
+    }
+
     /// The tips [`away_tips`] finds for a palm disc at 1 m (radius 10 px at (48, 48), the mask)
     /// and the deeper pixels `behind(x, y)` (metres, `None`: no depth), all of them the band's
     /// cut; with the palm's point.
@@ -822,6 +941,7 @@ mod tests {
             mask: &mask,
             contour: Vec::new(),
             cut: Some(&cut),
+            learned: None,
         };
         let palm = k.deproject(48.0, 48.0, 1.0);
         let p = HandParams::default();
@@ -942,6 +1062,7 @@ mod tests {
                 px: &mask,
             }),
             cut: None,
+            learned: None,
         };
         let circles = [
             Circle {

@@ -1,7 +1,7 @@
 //! The skeleton's hand ROI (the paper's §3): a square around the hand joint, sized ∝ 1/z, the
 //! depth band about the hand's nearest surface, and the 4-connected component at the joint.
 
-use super::fingertips::analyse;
+use super::fingertips::{analyse, Learned};
 use super::{in_front, HandDetection, HandParams, HandSource, Roi, WristHint};
 use crate::frame::{Body, Frame, Intrinsics, Joint, TrackingState};
 
@@ -81,13 +81,30 @@ pub(super) fn detect_at_joint(
             fg(i, d) && d as f64 / 1000.0 > zh + back
         })
         .collect();
+    // Where the background is known: a surface it holds (what the hand is cut out of), else
+    // none learned yet (a pixel the hand has covered since the first frame).
+    let learned: Option<Vec<Learned>> = bg.map(|b| {
+        (0..roi.w * roi.h)
+            .map(|j| {
+                let i = (roi.y0 + j / roi.w) * w as usize + roi.x0 + j % roi.w;
+                let d = frame.depth[i];
+                if !b.knows(i) {
+                    Learned::Unknown
+                } else if d > 0 && !b.in_front(i, d) {
+                    Learned::Surface
+                } else {
+                    Learned::Occluder
+                }
+            })
+            .collect()
+    });
     let d = analyse(
         frame,
         k,
         p,
         side,
         &roi,
-        (mask, Some(&cut)),
+        (mask, Some(&cut), learned.as_deref()),
         wrist,
         Some((hp, PALM_NEAR_JOINT_M * k.fx / zh)),
     )?;

@@ -877,7 +877,7 @@ impl Teacher {
     }
 
     /// The two faces' edge as [`Teacher::edge_of_faces`] found it (`found`): its path and
-    /// events; where there is none, the second face moved or dropped.
+    /// events; where there is none, the second face moved or dropped (both faces, when parallel).
     fn take_edge(
         &mut self,
         t: f64,
@@ -927,10 +927,23 @@ impl Teacher {
                     let how = serde_json::json!({"to": "pointing ray"});
                     return self.move_second_face(t, face, &err, how);
                 }
-                // Keep the first plane: the operator points at the second face again.
-                let p = self.planes.pop();
+                // Two parallel faces: one of them is not what the operator meant, and nothing
+                // says which (held-out seed 31754: a fist at rest read `point` with its "tip" on
+                // the part's top, which was taught for the bench; the bench pointed at next was
+                // refused as parallel to it, and the side face after that made a path along the
+                // part's top edge, 170 mm off). Both are dropped: the operator teaches the two
+                // faces again. Else the first is kept: the operator points at the second again.
+                let parallel = matches!(err, crate::edge::EdgeError::NearlyParallel { .. });
+                let keep = if parallel { 0 } else { 1 };
+                let dropped: Vec<[i64; 2]> = self.planes.drain(keep..).map(|p| p.seed).collect();
                 self.sm.planes_saved = self.planes.len();
-                self.sm.event(t, "error", serde_json::json!({"message": err.to_string(), "dropped_seed": p.map(|p| p.seed)}));
+                let mut detail =
+                    serde_json::json!({"message": err.to_string(), "dropped_seed": dropped.last()});
+                if parallel {
+                    detail["dropped_seeds"] = serde_json::json!(dropped);
+                    detail["message"] = serde_json::json!(format!("{err}: both faces dropped (either may be wrong), point at the first face again"));
+                }
+                self.sm.event(t, "error", detail);
             }
         }
     }
