@@ -813,15 +813,3 @@ fn a_second_face_parallel_to_the_first_drops_both() {
     assert!(r.path.is_none() && r.edge.is_none());
     assert_eq!(c.outcome, Outcome::EdgeRejected, "{:?}", c.detail);
 }
-
-// Held-out seed 31861 (contact holes, hover, beside the part, 2.1 m away): the second pointing's
-// finger points away from the camera, down at the web, and ends 9–11 cm behind the palm. With a
-// background the hand's band reaches 15 cm back, so the whole finger stayed in the mask, as a
-// stub 2–3 px long that k-curvature cannot tell from a knuckle; without one, the band's 12 cm
-// cut it and the away search found it. That pointing read `fist` in most of its 32 frames, and no
-// second face was taught. The mask's pixels over 4 cm behind the palm are now searched as a
-// finger pointing away (`hand::fingertips::away_tips_in_band`).
-#[test]
-fn a_finger_pointing_away_that_the_band_kept_whole_is_found() {
-    teaches(31861, "contact_holes", "hover");
-}

@@ -306,7 +306,7 @@ fn detection(
         p,
         HandSource::Blob,
         &roi,
-        (mask, None, None, None),
+        (mask, None, None),
         Some(WristHint::Dir(wd)),
         None,
     )

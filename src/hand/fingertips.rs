@@ -105,7 +105,7 @@ pub(super) fn analyse(
     p: &HandParams,
     source: HandSource,
     roi: &Roi,
-    (mask, cut, learned, plain_back): (Vec<bool>, Option<&[bool]>, Option<&[Learned]>, Option<f64>),
+    (mask, cut, learned): (Vec<bool>, Option<&[bool]>, Option<&[Learned]>),
     wrist: Option<WristHint>,
     anchor: Option<([f64; 2], f64)>,
 ) -> Option<HandDetection> {
@@ -200,10 +200,6 @@ pub(super) fn analyse(
         }
         if tips.is_empty() {
             (tips, away_px) = away_tips(frame, k, p, &sh, palm_p, zp, r3, (arm3, joint));
-        }
-        if let (true, Some(back)) = (tips.is_empty(), plain_back) {
-            (tips, away_px) =
-                away_tips_in_band(frame, k, p, &sh, back, (palm_p, zp, r3), (arm3, joint));
         }
     }
     let raw = gesture::from_count(tips.len());
@@ -939,18 +935,7 @@ mod tests {
     /// and the deeper pixels `behind(x, y)` (metres, `None`: no depth), all of them the band's
     /// cut; with the palm's point.
     fn away_from(behind: impl Fn(usize, usize) -> Option<f64>) -> (Vec<Tip>, [f64; 3]) {
-        let (tips, _, palm) = away_search(&behind, false);
-        (tips, palm)
-    }
-
-    /// As [`away_from`], the deeper pixels in the mask when `in_mask` (else the band's cut):
-    /// the tips of [`away_tips`], those of [`away_tips_in_band`] (the band without a background
-    /// stopping 4 cm behind the palm's surface) with their pixels, and the palm's point.
-    fn away_search(
-        behind: &dyn Fn(usize, usize) -> Option<f64>,
-        in_mask: bool,
-    ) -> (Vec<Tip>, (Vec<Tip>, Vec<u32>), [f64; 3]) {
-        let (k, frame, roi, mask, cut) = disc_frame(behind, in_mask);
+        let (k, frame, roi, mask, cut) = disc_frame(behind, false);
         let sh = Shape {
             roi: &roi,
             mask: &mask,
@@ -962,9 +947,7 @@ mod tests {
         let p = HandParams::default();
         let r3 = 10.0 / k.fx;
         let (tips, _) = away_tips(&frame, &k, &p, &sh, palm, 1.0, r3, (None, None));
-        let back = 1.0 + AWAY_DEEPER_MIN_M;
-        let in_band = away_tips_in_band(&frame, &k, &p, &sh, back, (palm, 1.0, r3), (None, None));
-        (tips, in_band, palm)
+        (tips, palm)
     }
 
     /// A finger 3 px across pointing away along +x: from 1.005 m beside the palm (column 59) to
@@ -1003,28 +986,6 @@ mod tests {
                 .then(|| 1.0 + 0.004 * (x - 58) as f64)
         };
         let (none, _) = away_from(torso);
-        assert!(none.is_empty(), "{none:?}");
-    }
-
-    /// A finger pointing away that the band kept (in the mask, none of it the band's cut) is
-    /// found from its pixels beyond where the band would stop without a background; a fist's
-    /// rim that deep, within a fist's reach, is no finger.
-    #[test]
-    fn a_finger_pointing_away_within_the_band_is_found_in_the_mask() {
-        let (cut_only, (tips, px), _) = away_search(&finger_away, true);
-        assert!(cut_only.is_empty(), "nothing is cut: {cut_only:?}");
-        assert_eq!(tips.len(), 1, "{tips:?}");
-        assert!((tips[0].px[0] - 80.0).abs() <= 1.0, "{tips:?}");
-        assert!(tips[0].p[2] > 1.0 + AWAY_DEEPER_MIN_M, "{tips:?}");
-        // Only the finger's deep part is handed to the background model as the finger's.
-        assert!(!px.is_empty() && px.iter().all(|&i| (59..=80).contains(&(i % 96))));
-        // A fist's rim 5 cm behind its palm's surface, 11–13 px (3–3.6 cm) from its centre.
-        let rim = |x: usize, y: usize| {
-            (11.0..=13.0)
-                .contains(&(x as f64 - 48.0).hypot(y as f64 - 48.0))
-                .then_some(1.05)
-        };
-        let (_, (none, _), _) = away_search(&rim, true);
         assert!(none.is_empty(), "{none:?}");
     }
 
@@ -1480,46 +1441,6 @@ fn narrow_from_base(
         kept.extend(&next);
         front = next;
     }
-}
-
-/// As [`away_tips`] for a finger pointing away that the band kept whole: with a background the
-/// band reaches [`crate::hand::HandParams::band_back_bg_m`] behind the hand, and a finger that
-/// ends within it shows in the mask only as a stub a few pixels long at 2 m, too short for
-/// k-curvature to tell from a knuckle (held-out seed 31861: its end 9–11 cm behind the palm).
-/// The mask's pixels beyond `back` (metres: where the band stops without a background,
-/// [`crate::hand::HandParams::band_back_m`] behind the hand) are searched as the band's cut is
-/// without one, with the same limits.
-fn away_tips_in_band(
-    frame: &Frame,
-    k: &Intrinsics,
-    p: &HandParams,
-    sh: &Shape,
-    back: f64,
-    (palm, zp, r3): ([f64; 3], f64, f64),
-    limbs: (Option<[f64; 3]>, Option<[f64; 3]>),
-) -> (Vec<Tip>, Vec<u32>) {
-    let (Some(cut), roi, w) = (sh.cut, sh.roi, k.width as usize) else {
-        return (Vec::new(), Vec::new());
-    };
-    let deep: Vec<bool> = (0..roi.w * roi.h)
-        .map(|j| {
-            let d = frame.depth[(roi.y0 + j / roi.w) * w + roi.x0 + j % roi.w];
-            sh.mask[j] && d > 0 && d as f64 / 1000.0 > back
-        })
-        .collect();
-    if !deep.contains(&true) {
-        return (Vec::new(), Vec::new());
-    }
-    let mask: Vec<bool> = sh.mask.iter().zip(&deep).map(|(&m, &d)| m && !d).collect();
-    let cut: Vec<bool> = cut.iter().zip(&deep).map(|(&c, &d)| c || d).collect();
-    let split = Shape {
-        roi,
-        mask: &mask,
-        contour: Vec::new(),
-        cut: Some(&cut),
-        learned: sh.learned,
-    };
-    away_tips(frame, k, p, &split, palm, zp, r3, limbs)
 }
 
 /// Fingers that point away from the camera (onto a bench or a face farther than the hand),

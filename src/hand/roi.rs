@@ -98,16 +98,13 @@ pub(super) fn detect_at_joint(
             })
             .collect()
     });
-    // Where the band would stop without a background (a finger pointing away that ends
-    // between the two limits is searched for there).
-    let plain_back = (back > p.band_back_m).then_some(zh + p.band_back_m);
     let d = analyse(
         frame,
         k,
         p,
         side,
         &roi,
-        (mask, Some(&cut), learned.as_deref(), plain_back),
+        (mask, Some(&cut), learned.as_deref()),
         wrist,
         Some((hp, PALM_NEAR_JOINT_M * k.fx / zh)),
     )?;
