@@ -315,10 +315,7 @@ impl Background {
     /// True when depth `d` (mm) at pixel `i` stands in front of the background (a pixel with no
     /// background yet counts as in front).
     pub fn in_front(&self, i: usize, d: u16) -> bool {
-        d > 0 && {
-            let m = self.mean[i];
-            m == 0.0 || (d as f32) < m - self.margin_mm(i)
-        }
+        d > 0 && (!self.knows(i) || (d as f32) < self.mean[i] - self.margin_mm(i))
     }
 
     /// The model's depth, mm (0 where unknown), rounded.

@@ -69,8 +69,9 @@ struct Shape<'a> {
     /// front of any background): where the contour runs along them, it is the band's cut
     /// through a surface behind the hand (the torso, a bench), not the hand's silhouette.
     cut: Option<&'a [bool]>,
-    /// What the background model knows of each ROI pixel, when there is one.
-    learned: Option<&'a [Learned]>,
+    /// What the background model knows of each ROI pixel (by ROI index), when there is one;
+    /// asked only about the few pixels around candidate tips.
+    learned: Option<&'a dyn Fn(usize) -> Learned>,
 }
 
 /// What the background model knows of a hand ROI's pixel.
@@ -105,7 +106,11 @@ pub(super) fn analyse(
     p: &HandParams,
     source: HandSource,
     roi: &Roi,
-    (mask, cut, learned): (Vec<bool>, Option<&[bool]>, Option<&[Learned]>),
+    (mask, cut, learned): (
+        Vec<bool>,
+        Option<&[bool]>,
+        Option<&dyn Fn(usize) -> Learned>,
+    ),
     wrist: Option<WristHint>,
     anchor: Option<([f64; 2], f64)>,
 ) -> Option<HandDetection> {
@@ -658,8 +663,8 @@ fn on_unlearned_surface(frame: &Frame, k: &Intrinsics, sh: &Shape, q: (i32, i32)
         k,
         sh,
         q,
-        |j| l[j] == Learned::Surface,
-        |j| l[j] == Learned::Unknown,
+        |j| l(j) == Learned::Surface,
+        |j| l(j) == Learned::Unknown,
         true,
     )
 }
@@ -902,12 +907,13 @@ mod tests {
             h: 96,
             px: &mask,
         });
+        let learned_at = |j: usize| learned[j];
         let sh = Shape {
             roi: &roi,
             mask: &mask,
             contour,
             cut: None,
-            learned: Some(&learned),
+            learned: Some(&learned_at),
         };
         on_unlearned_surface(&frame, &k, &sh, (70, 48))
     }

@@ -82,21 +82,20 @@ pub(super) fn detect_at_joint(
         })
         .collect();
     // Where the background is known: a surface it holds (what the hand is cut out of), else
-    // none learned yet (a pixel the hand has covered since the first frame).
-    let learned: Option<Vec<Learned>> = bg.map(|b| {
-        (0..roi.w * roi.h)
-            .map(|j| {
-                let i = (roi.y0 + j / roi.w) * w as usize + roi.x0 + j % roi.w;
-                let d = frame.depth[i];
-                if !b.knows(i) {
-                    Learned::Unknown
-                } else if d > 0 && !b.in_front(i, d) {
-                    Learned::Surface
-                } else {
-                    Learned::Occluder
-                }
-            })
-            .collect()
+    // none learned yet (a pixel the hand has covered since the first frame). Asked per ROI
+    // pixel, only around candidate tips.
+    let learned = bg.map(|b| {
+        move |j: usize| {
+            let i = (roi.y0 + j / roi.w) * w as usize + roi.x0 + j % roi.w;
+            let d = frame.depth[i];
+            if !b.knows(i) {
+                Learned::Unknown
+            } else if d > 0 && !b.in_front(i, d) {
+                Learned::Surface
+            } else {
+                Learned::Occluder
+            }
+        }
     });
     let d = analyse(
         frame,
@@ -104,7 +103,11 @@ pub(super) fn detect_at_joint(
         p,
         side,
         &roi,
-        (mask, Some(&cut), learned.as_deref()),
+        (
+            mask,
+            Some(&cut),
+            learned.as_ref().map(|l| l as &dyn Fn(usize) -> Learned),
+        ),
         wrist,
         Some((hp, PALM_NEAR_JOINT_M * k.fx / zh)),
     )?;

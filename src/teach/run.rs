@@ -937,11 +937,15 @@ impl Teacher {
                 let keep = if parallel { 0 } else { 1 };
                 let dropped: Vec<[i64; 2]> = self.planes.drain(keep..).map(|p| p.seed).collect();
                 self.sm.planes_saved = self.planes.len();
+                let message = if parallel {
+                    format!("{err}: both faces dropped (either may be wrong), point at the first face again")
+                } else {
+                    err.to_string()
+                };
                 let mut detail =
-                    serde_json::json!({"message": err.to_string(), "dropped_seed": dropped.last()});
+                    serde_json::json!({"message": message, "dropped_seed": dropped.last()});
                 if parallel {
                     detail["dropped_seeds"] = serde_json::json!(dropped);
-                    detail["message"] = serde_json::json!(format!("{err}: both faces dropped (either may be wrong), point at the first face again"));
                 }
                 self.sm.event(t, "error", detail);
             }
