@@ -813,3 +813,28 @@ fn a_second_face_parallel_to_the_first_drops_both() {
     assert!(r.path.is_none() && r.edge.is_none());
     assert_eq!(c.outcome, Outcome::EdgeRejected, "{:?}", c.detail);
 }
+
+// A box's corner against the bench, where the sensor leaves holes along the contact: held-out
+// seeds 31963 (contact holes, hover, the left face seen 22° from its viewing rays) and 32009
+// (contact holes, hover, 2.4 m away) wrote an end 10.8 and 10.6 mm past the corner. At 31963 the
+// front face's pixels beyond the corner lay within the side face's tolerance of its plane (at a
+// slant they do for 4 mm / tan θ), so the side face's extent ran 2.7 px past the corner; the
+// face that closes the corner was never tried (every seed along the line's image lay on the
+// bench), and when seeded beside the line it touched the bench only across the holes. Now it
+// closes the corner (`edge::ends::third_plane_corner`), where three fitted planes meet: that end
+// must lie within 2 mm of the true corner (0.2 and 0.3 mm now; the planes' fits at 1.1–2.4 m
+// leave well under a millimetre at the corner). The other end has no closing face and is held
+// only to the success bound.
+#[test]
+fn a_corner_closed_across_contact_holes_ends_the_edge_there() {
+    for seed in [31963, 32009] {
+        let c = run_one(seed, None).unwrap();
+        assert_draw(&c, "contact_holes", "hover");
+        assert_eq!(c.outcome, Outcome::Success, "seed {seed}: {:?}", c.detail);
+        let e = c.errors_mm.unwrap();
+        assert!(
+            e.iter().all(|e| e.is_finite() && *e < SUCCESS_MM) && e[1] < 2.0,
+            "seed {seed}: corners {e:?} mm"
+        );
+    }
+}

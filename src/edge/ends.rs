@@ -557,7 +557,8 @@ pub struct ExtentEnds {
 
 /// Looks past an end of the edge for a third face meeting both planes (a box corner): grows it
 /// from a pixel just beyond the end and, when it is a plane clearly unlike both, returns the
-/// point where the three planes meet (if it is within 2.5 pixels of the walked end).
+/// point where the three planes meet (if it is within 2.5 pixels of the walked end, or more
+/// where a face is seen at a slant; see below).
 #[allow(clippy::too_many_arguments)]
 pub fn third_plane_corner(
     nf: &NormalFrame,
@@ -586,59 +587,111 @@ pub fn third_plane_corner(
     let m_per_px = 0.01 / len;
     // Regions already grown and turned down: a seed inside one grows the same face again.
     let mut tried: Vec<Vec<bool>> = Vec::new();
-    // Try seeds 4–12 px beyond the end, on either side of the line's image direction.
-    for dist in [4.0, 6.0, 9.0, 12.0] {
-        for side in [0.0, 4.0, -4.0] {
-            let u = end_px[0] + du / len * dist - dv / len * side;
-            let v = end_px[1] + dv / len * dist + du / len * side;
-            let (x, y) = (u.round() as i64, v.round() as i64);
-            if x < 0 || y < 0 || x >= w || y >= h {
-                continue;
+    // Seeds 4–12 px beyond the end, on either side of the line's image direction. Then seeds
+    // where either face would run on past the end, 6 and 10 px beside the line in its plane
+    // (either way) and 1 and 3 px past the end: a box's closing face lies there when the
+    // end walked short of or past the corner along a face seen at a slant, and the seeds
+    // along the line's image fall on the bench the line runs on (held-out seed 31963: the
+    // end 3 px past the corner, every seed on the bench, 10.8 mm over).
+    let mut seeds: Vec<[f64; 2]> = [4.0, 6.0, 9.0, 12.0]
+        .iter()
+        .flat_map(|&dist| {
+            [0.0, 4.0, -4.0].map(|side| {
+                [
+                    end_px[0] + du / len * dist - dv / len * side,
+                    end_px[1] + dv / len * dist + du / len * side,
+                ]
+            })
+        })
+        .collect();
+    let px_m = end[2] / nf.k.fx;
+    let hole = |i: usize| !nf.has_normal(i);
+    let bridge = (0.03 / px_m).round() as i64;
+    let touches = |c: &[bool], other: &[bool]| {
+        touches_near(
+            c,
+            other,
+            &hole,
+            bridge,
+            end_px,
+            10,
+            (w as usize, h as usize),
+        )
+    };
+    let d = super::line::v(l.direction);
+    for n in [pa.normal, pb.normal] {
+        let s = d.cross(&super::line::v(n)).normalize();
+        for (past, r) in [(1.0, 6.0), (1.0, 10.0), (3.0, 6.0), (3.0, 10.0)] {
+            for side in [1.0, -1.0] {
+                let q = super::line::v(end) + d * (sign * past * px_m) + s * (side * r * px_m);
+                seeds.extend(nf.k.project(super::line::arr(q)));
             }
-            let i = (y * w + x) as usize;
-            if a.mask[i] || b.mask[i] || !nf.has_normal(i) {
-                continue;
-            }
-            // Within 2 px of a region turned down (its rim's pixels are not in its mask).
-            let near_tried = |m: &Vec<bool>| {
-                (-2..=2i64).any(|dy| {
-                    (-2..=2i64).any(|dx| {
-                        let (xx, yy) = (x + dx, y + dy);
-                        xx >= 0 && yy >= 0 && xx < w && yy < h && m[(yy * w + xx) as usize]
-                    })
+        }
+    }
+    for [u, v] in seeds {
+        let (x, y) = (u.round() as i64, v.round() as i64);
+        if x < 0 || y < 0 || x >= w || y >= h {
+            continue;
+        }
+        let i = (y * w + x) as usize;
+        if a.mask[i] || b.mask[i] || !nf.has_normal(i) {
+            continue;
+        }
+        // Within 2 px of a region turned down (its rim's pixels are not in its mask).
+        let near_tried = |m: &Vec<bool>| {
+            (-2..=2i64).any(|dy| {
+                (-2..=2i64).any(|dx| {
+                    let (xx, yy) = (x + dx, y + dy);
+                    xx >= 0 && yy >= 0 && xx < w && yy < h && m[(yy * w + xx) as usize]
                 })
-            };
-            if tried.iter().any(near_tried) {
-                continue;
-            }
-            let Ok(r) = crate::plane::grow_parallel(nf, x, y, &gp, None) else {
-                continue;
-            };
-            tried.push(r.mask.clone());
-            let Ok(fc) = crate::plane::fit::fit(nf, &r.mask, p.erode_px, 50) else {
-                continue;
-            };
-            // It must close the edge: touch both regions near the end, and pass through the end.
-            if !touches_near(&r.mask, &a.mask, end_px, 10, w as usize, h as usize)
-                || !touches_near(&r.mask, &b.mask, end_px, 10, w as usize, h as usize)
-            {
-                continue;
-            }
-            if fc.plane.dist(end).abs() > 3.0 * m_per_px {
-                continue;
-            }
-            if fc.plane.angle_deg(pa) < CLOSING_FACE_MIN_DEG
-                || fc.plane.angle_deg(pb) < CLOSING_FACE_MIN_DEG
-                || fc.rms_m > 0.006
-            {
-                continue;
-            }
-            let c = meet3(pa, pb, &fc.plane)?;
-            // The walk ends within a pixel or two of the true end; a corner further off belongs
-            // to some other face (a support block under the part, say).
-            if (super::line::v(c) - super::line::v(end)).norm() <= 2.5 * m_per_px {
-                return Some(c);
-            }
+            })
+        };
+        if tried.iter().any(near_tried) {
+            continue;
+        }
+        let Ok(r) = crate::plane::grow_parallel(nf, x, y, &gp, None) else {
+            continue;
+        };
+        tried.push(r.mask.clone());
+        let Ok(fc) = crate::plane::fit::fit(nf, &r.mask, p.erode_px, 50) else {
+            continue;
+        };
+        // It must close the edge: touch both regions near the end, and pass through the end.
+        if !touches(&r.mask, &a.mask) || !touches(&r.mask, &b.mask) {
+            continue;
+        }
+        if fc.plane.dist(end).abs() > 3.0 * m_per_px {
+            continue;
+        }
+        if fc.plane.angle_deg(pa) < CLOSING_FACE_MIN_DEG
+            || fc.plane.angle_deg(pb) < CLOSING_FACE_MIN_DEG
+            || fc.rms_m > 0.006
+        {
+            continue;
+        }
+        let c = meet3(pa, pb, &fc.plane)?;
+        // The walk ends within a pixel or two of the true end; a corner further off belongs
+        // to some other face (a support block under the part, say). Where a face is seen
+        // at a slant, θ from its viewing ray, the closing face's pixels beyond the corner
+        // lie within 4 mm of its plane for up to 4 mm / tan θ along it, and its end can
+        // run that far past the corner: that much more (held-out seed 31963: a face at
+        // 22°, the end 2.7 px past the corner, 10.8 mm over).
+        let off = (super::line::v(c) - super::line::v(end)).norm();
+        let ray = super::line::v(end).normalize();
+        let slant = [pa, pb]
+            .iter()
+            .map(|p| {
+                0.004
+                    / (super::line::v(p.normal)
+                        .dot(&ray)
+                        .abs()
+                        .asin()
+                        .tan()
+                        .max(0.2))
+            })
+            .fold(0.0, f64::max);
+        if off <= 2.5 * m_per_px + slant {
+            return Some(c);
         }
     }
     None
@@ -655,19 +708,64 @@ pub const CLOSING_FACE_MIN_DEG: f64 = 70.0;
 /// True when some pixel of `c` within `r` px of `at` has a pixel of `other` within `GAP` px (a
 /// face's crease pixels, whose normals blend both faces, belong to neither region: 4 px, the
 /// band measured between a box's front and side faces at 2.2 m at held-out seed 30269, where
-/// 3 px missed the corner that closes the edge and its end ran 13 mm over).
-fn touches_near(c: &[bool], other: &[bool], at: [f64; 2], r: i64, w: usize, h: usize) -> bool {
+/// 3 px missed the corner that closes the edge and its end ran 13 mm over), or reached from
+/// one through up to `bridge` px of pixels without a normal (`hole`): the holes a sensor leaves
+/// where a face meets the bench part the two (held-out seed 31963: 1–2.5 cm of them between a
+/// box's closing face and the bench).
+fn touches_near(
+    c: &[bool],
+    other: &[bool],
+    hole: &dyn Fn(usize) -> bool,
+    bridge: i64,
+    at: [f64; 2],
+    r: i64,
+    (w, h): (usize, usize),
+) -> bool {
     const GAP: i64 = 4;
     let (cx, cy) = (at[0].round() as i64, at[1].round() as i64);
     let (wi, hi) = (w as i64, h as i64);
+    // `other` in a window around `at`, grown through holes by up to `bridge` steps.
+    let rad = r + GAP + bridge;
+    let (x0, y0) = ((cx - rad).max(0), (cy - rad).max(0));
+    let (x1, y1) = ((cx + rad).min(wi - 1), (cy + rad).min(hi - 1));
+    if x0 > x1 || y0 > y1 {
+        return false;
+    }
+    let ww = x1 - x0 + 1;
+    let local = |x: i64, y: i64| ((y - y0) * ww + (x - x0)) as usize;
+    let mut reach = vec![false; (ww * (y1 - y0 + 1)) as usize];
+    let mut front = Vec::new();
+    for y in y0..=y1 {
+        for x in x0..=x1 {
+            if other[(y * wi + x) as usize] {
+                reach[local(x, y)] = true;
+                front.push((x, y));
+            }
+        }
+    }
+    for _ in 0..bridge {
+        let mut next = Vec::new();
+        for (x, y) in front {
+            for (xx, yy) in [(x + 1, y), (x - 1, y), (x, y + 1), (x, y - 1)] {
+                if xx < x0 || yy < y0 || xx > x1 || yy > y1 || reach[local(xx, yy)] {
+                    continue;
+                }
+                if hole((yy * wi + xx) as usize) {
+                    reach[local(xx, yy)] = true;
+                    next.push((xx, yy));
+                }
+            }
+        }
+        front = next;
+    }
     for y in (cy - r).max(0)..=(cy + r).min(hi - 1) {
         for x in (cx - r).max(0)..=(cx + r).min(wi - 1) {
             if !c[(y * wi + x) as usize] {
                 continue;
             }
-            for yy in (y - GAP).max(0)..=(y + GAP).min(hi - 1) {
-                for xx in (x - GAP).max(0)..=(x + GAP).min(wi - 1) {
-                    if other[(yy * wi + xx) as usize] {
+            for yy in (y - GAP).max(y0)..=(y + GAP).min(y1) {
+                for xx in (x - GAP).max(x0)..=(x + GAP).min(x1) {
+                    if reach[local(xx, yy)] {
                         return true;
                     }
                 }
@@ -809,5 +907,25 @@ mod tests {
         assert!(e.t > 0.45, "the wall behind the arm: {e:?}");
         let e = extent(&|u| if u <= 130 { 0.8 } else { 1.0 });
         assert!(!e.closed && (e.t - last_column).abs() <= 0.6 * px, "{e:?}");
+    }
+
+    #[test]
+    fn a_closing_face_touches_a_region_across_holes_only_as_far_as_the_bridge_reaches() {
+        // 40 × 20 px: `other` in columns 0–9, holes (no normal) in columns 10–17, the closing
+        // face `c` from column 18 on; the end at (18, 10).
+        let (w, h) = (40usize, 20usize);
+        let col = |f: &dyn Fn(usize) -> bool| (0..w * h).map(|i| f(i % w)).collect::<Vec<bool>>();
+        let other = col(&|x| x < 10);
+        let c = col(&|x| x >= 18);
+        let hole = |i: usize| (10..18).contains(&(i % w));
+        let at = [18.0, 10.0];
+        // 8 px of holes: the 4 px gap reaches from column 18 to 14, and the bridge must grow
+        // `other` through columns 10–14, 5 px of them.
+        assert!(!touches_near(&c, &other, &hole, 0, at, 10, (w, h)));
+        assert!(!touches_near(&c, &other, &hole, 4, at, 10, (w, h)));
+        assert!(touches_near(&c, &other, &hole, 5, at, 10, (w, h)));
+        // Measured pixels between (a surface, not holes) are never bridged.
+        let none = |_: usize| false;
+        assert!(!touches_near(&c, &other, &none, 20, at, 10, (w, h)));
     }
 }
