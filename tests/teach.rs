@@ -602,3 +602,48 @@ fn the_main_job_writes_programs_and_pictures() {
     );
     assert!(v["edge"]["line"]["direction"].as_array().is_some());
 }
+
+/// Held-out seed 32060: a fist at 2 m confirmed the first face and, resting where it confirmed,
+/// read `point` in about half its frames; the debouncer's slack among fists published `point`
+/// for 333 ms, and the fist that went on confirmed the bench, which nobody pointed at (a path
+/// 170 mm off). While the palm stays within `STILL_PALM_M` of where its fist confirmed, `point`
+/// needs its frames in a row: the same readings from a hand moved 20 cm (the operator's next
+/// pointing, a thin finger at 2 m that reads `point` and `fist` by turns) confirm.
+#[test]
+fn a_resting_fist_misread_as_point_after_a_confirmation_confirms_nothing() {
+    use pointpath::teach::STILL_PALM_M;
+    let debounce = TeachParams::default().debounce;
+    for (moved_m, confirms) in [(0.0, false), (0.03, false), (0.2, true)] {
+        assert!((moved_m < STILL_PALM_M) != confirms);
+        let mut sm = StateMachine::new(TeachParams::default());
+        let mut i = 0;
+        run(&mut sm, 6, true, Some(Gesture::Fist), 200.0, &mut i);
+        run(&mut sm, 30, true, Some(Gesture::Point), 200.0, &mut i);
+        let a = run(&mut sm, debounce, true, Some(Gesture::Fist), 200.0, &mut i);
+        assert!(matches!(a.as_slice(), [Action::SavePlane { .. }]), "{a:?}");
+        run(&mut sm, 3, true, Some(Gesture::Fist), 200.0, &mut i);
+        // point, point, fist by turns for 24 frames (never `debounce` points in a row), then
+        // the fist.
+        let mut actions = Vec::new();
+        for k in 0..24 + debounce {
+            let g = if k < 24 && k % 3 != 2 {
+                Gesture::Point
+            } else {
+                Gesture::Fist
+            };
+            let mut h = hand(Some(g), 200.0);
+            h.palm_p[0] += moved_m;
+            h.ray_from[0] += moved_m;
+            if let Some(t) = h.pointing.as_mut() {
+                t.p[0] += moved_m + 0.1;
+            }
+            actions.extend(sm.step(&frame(i, true), Some(&h), 512));
+            i += 1;
+        }
+        let saved = actions
+            .iter()
+            .filter(|a| matches!(a, Action::SavePlane { .. }))
+            .count();
+        assert_eq!(saved, confirms as usize, "moved {moved_m} m: {actions:?}");
+    }
+}

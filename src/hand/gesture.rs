@@ -89,7 +89,8 @@ pub const DEBOUNCE_FRAMES: usize = 5;
 /// between fist and another reading publishes no fist. A thin finger pointing from 2 m or more
 /// (its flying pixels cut it) reads `point` and `fist` in turn, never five points in a row
 /// (tuning seeds 96, 182, 296): `point` gets the same slack where the other readings are `fist`
-/// only (never pistol, open or no hand; and not for the hand selector's [`Debouncer::strict`]),
+/// only (never pistol, open or no hand; not for the hand selector's [`Debouncer::strict`]; and
+/// not while the fist that confirmed a plane rests where it did, [`crate::teach::STILL_PALM_M`]),
 /// and a point it publishes on a fist's misreads is held
 /// for under [`crate::teach::MIN_POINT_HOLD_MS`] before the fist comes back, too short to
 /// confirm.
@@ -186,6 +187,12 @@ impl Debouncer {
             self.published = raw;
         }
         self.published
+    }
+
+    /// Gives `point` the fist's slack, or takes it away (as [`Debouncer::strict`]), its
+    /// history kept.
+    pub fn set_point_slack(&mut self, on: bool) {
+        self.point_slack = on;
     }
 
     /// The published gesture.

@@ -304,6 +304,9 @@ pub struct StateMachine {
     carried: Option<(PointingTips, f64)>,
     /// Those tips while the pointing just published has shown no tip yet.
     continued: Option<PointingTips>,
+    /// The palm (camera frame, m) of the fist that confirmed the last plane, while the hand
+    /// has not moved [`STILL_PALM_M`] from it: `point` then needs its `m` frames in a row.
+    confirmed_palm: Option<[f64; 3]>,
     pub planes_saved: usize,
     pub events: Vec<Event>,
 }
@@ -331,6 +334,7 @@ impl StateMachine {
             point_since: 0.0,
             carried: None,
             continued: None,
+            confirmed_palm: None,
             planes_saved: 0,
             events: Vec::new(),
         }
@@ -473,12 +477,24 @@ impl StateMachine {
                 _ => self.event(t, "resumed", serde_json::json!({"mode": self.mode})),
             }
         }
+        // The confirming fist, held where it confirmed, is no new pointing however often it
+        // is misread as one ([`STILL_PALM_M`]).
+        if let Some(h) = hand {
+            let moved = |c: [f64; 3]| {
+                (0..3).map(|a| (h.palm_p[a] - c[a]).powi(2)).sum::<f64>() > STILL_PALM_M.powi(2)
+            };
+            self.confirmed_palm = self.confirmed_palm.filter(|&c| !moved(c));
+        }
         let g = match handed {
             Some(d) => {
+                self.confirmed_palm = None;
                 self.deb = d.with_point_slack();
                 self.deb.current()
             }
-            None => self.deb.push(hand.and_then(|h| h.raw)),
+            None => {
+                self.deb.set_point_slack(self.confirmed_palm.is_none());
+                self.deb.push(hand.and_then(|h| h.raw))
+            }
         };
         if g != self.last && g == Some(Gesture::Point) {
             // A new pointing: its tips alone pick the seed, from the frame that publishes it on,
@@ -590,6 +606,7 @@ impl StateMachine {
                         }),
                     );
                 } else if let Some((tip_px, tip_p, ray_from)) = steady {
+                    self.confirmed_palm = hand.map(|h| h.palm_p);
                     actions.push(Action::SavePlane {
                         tip_px,
                         tip_p,
@@ -637,6 +654,17 @@ impl StateMachine {
 /// `point` for 5 frames with its ray on the bench beside the part; the fist confirmed that, and
 /// a path 190 mm off was written.
 pub const MIN_POINT_HOLD_MS: f64 = 250.0;
+
+/// How far (m, 3D) the palm must move from where its fist confirmed a plane before a `point`
+/// gets the debouncer's slack among fists again ([`crate::hand::gesture::FIST_SLACK_FRAMES`]).
+/// A resting fist at 2 m reads `point` in about half its frames (the curled fingers' contour
+/// 10–11 cm from a palm circle found toward the wrist), which the slack published for 333 ms,
+/// and the fist then confirmed a face nobody pointed at (held-out seed 32060: the bench,
+/// a path 170 mm off). An operator moves the hand to point at the next face (tens of
+/// centimetres on the randomized teach-ins); a palm found in a resting fist wanders by up to
+/// 6 px (3.5 cm at 2 m) and its depth by a centimetre or two. Where it did not move, `point`
+/// is published after `m` readings in a row, as the paper debounces.
+pub const STILL_PALM_M: f64 = 0.06;
 
 /// A pointing published again within this long (ms) after a fist that came too soon to confirm
 /// it ([`MIN_POINT_HOLD_MS`]) may be the same pointing, its finger lost for a moment: a hand
