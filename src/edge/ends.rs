@@ -618,18 +618,30 @@ pub fn third_plane_corner(
             (w as usize, h as usize),
         )
     };
-    let d = super::line::v(l.direction);
+    let d = v(l.direction);
     for n in [pa.normal, pb.normal] {
-        let s = d.cross(&super::line::v(n)).normalize();
+        let s = d.cross(&v(n)).normalize();
         for (past, r) in [(1.0, 6.0), (1.0, 10.0), (3.0, 6.0), (3.0, 10.0)] {
             for side in [1.0, -1.0] {
-                let q = super::line::v(end) + d * (sign * past * px_m) + s * (side * r * px_m);
-                seeds.extend(nf.k.project(super::line::arr(q)));
+                let q = v(end) + d * (sign * past * px_m) + s * (side * r * px_m);
+                seeds.extend(nf.k.project(arr(q)));
             }
         }
     }
-    for [u, v] in seeds {
-        let (x, y) = (u.round() as i64, v.round() as i64);
+    // The walk ends within a pixel or two of the true end; a corner further off belongs to
+    // some other face (a support block under the part, say). Where a face is seen at a slant,
+    // θ from its viewing ray, the closing face's pixels beyond the corner lie within 4 mm of
+    // its plane for up to 4 mm / tan θ along it, and its end can run that far past the
+    // corner: that much more (held-out seed 31963: a face at 22°, the end 2.7 px past the
+    // corner, 10.8 mm over).
+    let ray = v(end).normalize();
+    let slant = [pa, pb]
+        .iter()
+        .map(|p| 0.004 / v(p.normal).dot(&ray).abs().asin().tan().max(0.2))
+        .fold(0.0, f64::max);
+    let max_off = 2.5 * m_per_px + slant;
+    for [su, sv] in seeds {
+        let (x, y) = (su.round() as i64, sv.round() as i64);
         if x < 0 || y < 0 || x >= w || y >= h {
             continue;
         }
@@ -670,27 +682,7 @@ pub fn third_plane_corner(
             continue;
         }
         let c = meet3(pa, pb, &fc.plane)?;
-        // The walk ends within a pixel or two of the true end; a corner further off belongs
-        // to some other face (a support block under the part, say). Where a face is seen
-        // at a slant, θ from its viewing ray, the closing face's pixels beyond the corner
-        // lie within 4 mm of its plane for up to 4 mm / tan θ along it, and its end can
-        // run that far past the corner: that much more (held-out seed 31963: a face at
-        // 22°, the end 2.7 px past the corner, 10.8 mm over).
-        let off = (super::line::v(c) - super::line::v(end)).norm();
-        let ray = super::line::v(end).normalize();
-        let slant = [pa, pb]
-            .iter()
-            .map(|p| {
-                0.004
-                    / (super::line::v(p.normal)
-                        .dot(&ray)
-                        .abs()
-                        .asin()
-                        .tan()
-                        .max(0.2))
-            })
-            .fold(0.0, f64::max);
-        if off <= 2.5 * m_per_px + slant {
+        if (v(c) - v(end)).norm() <= max_off {
             return Some(c);
         }
     }

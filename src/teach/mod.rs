@@ -480,10 +480,10 @@ impl StateMachine {
         // The confirming fist, held where it confirmed, is no new pointing however often it
         // is misread as one ([`STILL_PALM_M`]).
         if let Some(h) = hand {
-            let moved = |c: [f64; 3]| {
-                (0..3).map(|a| (h.palm_p[a] - c[a]).powi(2)).sum::<f64>() > STILL_PALM_M.powi(2)
-            };
-            self.confirmed_palm = self.confirmed_palm.filter(|&c| !moved(c));
+            let v = nalgebra::Vector3::from;
+            self.confirmed_palm = self
+                .confirmed_palm
+                .filter(|&c| (v(h.palm_p) - v(c)).norm() <= STILL_PALM_M);
         }
         let g = match handed {
             Some(d) => {
