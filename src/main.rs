@@ -204,7 +204,8 @@ enum Cmd {
         /// uniformity with the other commands.
         #[arg(long, value_enum, default_value = "auto")]
         backend: Backend,
-        /// Use the first frame as the background: only what stands in front of it is a hand.
+        /// Learn the background as the teach loop does (every surface a hand has left, the
+        /// detected hands kept out): only what stands in front of it is a hand.
         #[arg(long)]
         background: bool,
         /// Ignore the skeleton (find the hand as the nearest compact blob), as with a plain

@@ -322,6 +322,21 @@ fn a_smoothed_wrist_as_wide_as_the_palm_does_not_take_its_place() {
     teaches(50, "structured_light", "hover");
 }
 
+// A wrist joint jitters by about its own distance from the palm (5 cm in held-out 32093: from
+// the forearm's side of the palm to the fingers' side and back). The palm was the large empty
+// circle farthest from the wrist joint, so with the elbow out of the picture the forearm's end
+// read as the palm in half the frames of a hold, the finger beyond its arm circle read `fist`,
+// the debouncer published `point` for 167 ms and no plane was taught (held-out 32093, tuning
+// 653). Where the mask leaves the ROI the arm comes from there, as in the paper; the wrist
+// joint only where it does not. `pointpath eval hand --randomize 1 --seed 653`, debounced:
+// point read as fist in 24 of 59 judged frames before, 0 now; fist read as point 0 of 93
+// before, 1 now (raw per frame 79.5 → 92.0 %).
+#[test]
+fn a_jittering_wrist_joint_does_not_move_the_palm_onto_the_forearm() {
+    reads_at_least(653, (50, 50), 80, 85);
+    teaches(653, "flying_removed", "mixed");
+}
+
 // A Kinect v1 class sensor returns nothing from skin seen at a grazing angle: in tuning seed 55
 // (structured light, left hand, hovering at 1.2 m) the pointing finger's knuckles leave a hole
 // six rows tall between the palm's pixels and the rest of the finger, wider than the two pixels

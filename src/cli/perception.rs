@@ -168,15 +168,8 @@ pub fn hand(
     }
     let input = Input::open(path, opts)?;
     let k = input.require_intrinsics()?;
-    let bg = if background {
-        let mut b = crate::background::Background::new(k, Default::default());
-        b.push(&input.load(0)?.depth);
-        Some(b)
-    } else {
-        None
-    };
     let p = crate::hand::HandParams::default();
-    let mut tracker = HandTracker::new(k, p, bg);
+    let mut tracker = HandTracker::new(k, p, background);
     let mut o = Outputs::new();
     let odir = overlay.map(|d| o.stage_dir(d)).transpose()?;
     let mut js = match json {

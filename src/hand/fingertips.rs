@@ -4,7 +4,9 @@
 
 use super::contour::{convex_hull, outer_contour, Mask};
 use super::palm::{self, Circle};
-use super::{axis, gesture, ray, HandDetection, HandParams, HandSource, Roi, Tip, WristHint};
+use super::{
+    axis, gesture, ray, ArmJoint, HandDetection, HandParams, HandSource, Roi, Tip, WristHint,
+};
 use crate::frame::{Frame, Intrinsics};
 
 pub(super) fn angle_at(c: &[(i32, i32)], i: usize, k: usize) -> f64 {
@@ -162,12 +164,18 @@ pub(super) fn analyse(
     // Skeleton-free, the region is cut around the nearest extremity and may leave its square at
     // the fingers as well as at the arm: the largest circle, as in the paper.
     // The arm's joint (elbow, else wrist) when the skeleton gives one: its pixel and 3D point.
-    let joint = match wrist {
-        Some(WristHint::Point(px, j)) => Some((px, j)),
-        _ => None,
+    let (joint, arm_joint) = match wrist {
+        Some(WristHint::Point(px, j, a)) => (Some((px, j)), Some(a)),
+        _ => (None, None),
     };
     let pc = if anchor.is_some() {
-        let from = joint.map(|(j, _)| (j[0] - roi.x0 as f64, j[1] - roi.y0 as f64));
+        // A wrist joint jitters by about its distance from the palm (held-out 32093: 5 cm,
+        // from one side of the palm to the other, so the forearm's end read as the palm in half
+        // the frames of a hold): where the forearm leaves the ROI, that is where the arm comes
+        // from, as in the paper; the wrist only where the mask does not reach the border.
+        let from = joint
+            .filter(|_| arm_joint == Some(ArmJoint::Elbow) || !leaves_roi(&sh))
+            .map(|(j, _)| (j[0] - roi.x0 as f64, j[1] - roi.y0 as f64));
         palm_at_arm_end(&sh, &circles, from)
     } else {
         circles.iter().copied().max_by(|a, b| a.r.total_cmp(&b.r))
@@ -357,6 +365,19 @@ fn repair(
     mask
 }
 
+/// A hand mask crosses the ROI's border over at least this many pixels where an arm leaves it
+/// (a forearm is 5–8 cm wide: 10 px at 2.5 m; a pixel or two is a silhouette's noise).
+const ARM_AT_BORDER_PX: usize = 4;
+
+/// Whether the mask leaves the ROI: at least [`ARM_AT_BORDER_PX`] of its pixels on the border.
+fn leaves_roi(sh: &Shape) -> bool {
+    let (w, h) = (sh.roi.w, sh.roi.h);
+    (0..w * h)
+        .filter(|&i| sh.mask[i] && (i % w == 0 || i / w == 0 || i % w + 1 == w || i / w + 1 == h))
+        .count()
+        >= ARM_AT_BORDER_PX
+}
+
 /// The palm among the empty circles: a forearm as wide as a fist can hold an empty circle as
 /// large as the palm's, so the palm is the large circle (within 80 % of the largest radius) at
 /// the arm's far end: the largest of those within one largest radius of the greatest geodesic
@@ -471,7 +492,7 @@ fn palm_depth(frame: &Frame, k: &Intrinsics, sh: &Shape, pc: &Circle) -> Option<
 /// from where it touches the ROI border (the arm).
 fn arm_direction(wrist: Option<WristHint>, sh: &Shape, pc: &Circle, g: [f64; 2]) -> [f64; 2] {
     let wd = match wrist {
-        Some(WristHint::Point(wp, _)) if (g[0] - wp[0]).hypot(g[1] - wp[1]) > 0.5 * pc.r => {
+        Some(WristHint::Point(wp, _, _)) if (g[0] - wp[0]).hypot(g[1] - wp[1]) > 0.5 * pc.r => {
             [g[0] - wp[0], g[1] - wp[1]]
         }
         Some(WristHint::Dir(d)) => d,

@@ -336,11 +336,19 @@ pub fn detect_bg(
 }
 
 /// Where the arm comes from: a joint's pixel and 3D position (the direction is taken to the
-/// detected palm centre) or an image direction.
+/// detected palm centre) and which joint it is, or an image direction.
 #[derive(Clone, Copy, Debug)]
 enum WristHint {
-    Point([f64; 2], [f64; 3]),
+    Point([f64; 2], [f64; 3], ArmJoint),
     Dir([f64; 2]),
+}
+
+/// The skeleton joint a [`WristHint::Point`] is: the elbow, 25–30 cm from the palm, or the
+/// wrist, 6–8 cm from it, which jitters by about that much.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum ArmJoint {
+    Elbow,
+    Wrist,
 }
 
 #[cfg(test)]

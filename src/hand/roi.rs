@@ -2,7 +2,7 @@
 //! depth band about the hand's nearest surface, and the 4-connected component at the joint.
 
 use super::fingertips::{analyse, Learned};
-use super::{in_front, HandDetection, HandParams, HandSource, Roi, WristHint};
+use super::{in_front, ArmJoint, HandDetection, HandParams, HandSource, Roi, WristHint};
 use crate::frame::{Body, Frame, Intrinsics, Joint, TrackingState};
 
 /// A joint the tracker placed (tracked or inferred, in front of the camera) and its pixel.
@@ -36,10 +36,13 @@ pub(super) fn detect_at_joint(
     if hu < 0 || hv < 0 || hu >= w || hv >= h {
         return None;
     }
-    let wrist = arm.iter().find_map(|j| {
-        let (px, j) = joint_px(b, j, k)?;
-        Some(WristHint::Point(px, j.p))
-    });
+    let wrist = arm
+        .iter()
+        .zip([ArmJoint::Elbow, ArmJoint::Wrist])
+        .find_map(|(j, a)| {
+            let (px, j) = joint_px(b, j, k)?;
+            Some(WristHint::Point(px, j.p, a))
+        });
     // The hand's depth: the nearest surface around the joint (the joint jitters by centimetres,
     // and the hand is in front of what it points at).
     let r = (0.05 * k.fx / hz).ceil() as i64;

@@ -32,8 +32,11 @@ pub struct HandTracker {
 }
 
 impl HandTracker {
-    /// `bg`: the background the hands stand in front of, when known.
-    pub fn new(k: Intrinsics, p: HandParams, bg: Option<crate::background::Background>) -> Self {
+    /// `learn_background`: learn the static scene behind the hands frame by frame, keeping the
+    /// detected hands out of it, as the teach loop does; else no background.
+    pub fn new(k: Intrinsics, p: HandParams, learn_background: bool) -> Self {
+        let bg =
+            learn_background.then(|| crate::background::Background::new(k, Default::default()));
         let d = || Debouncer::new(p.debounce);
         HandTracker {
             k,
@@ -50,7 +53,11 @@ impl HandTracker {
 
     /// Detects the hands of `f` and advances each hand's debouncer.
     pub fn push(&mut self, f: &Frame) -> FrameHands {
-        let dets = detect_bg(f, &self.k, &self.p, self.bg.as_ref());
+        let bg = self.bg.as_ref().filter(|b| b.frames() > 0);
+        let dets = detect_bg(f, &self.k, &self.p, bg);
+        if let Some(b) = self.bg.as_mut() {
+            b.push_except(&f.depth, &super::occluder_pixels(&dets, &f.depth, &self.k));
+        }
         let mut blobs = 0;
         let hands = dets
             .into_iter()
