@@ -422,3 +422,46 @@ fn a_palm_larger_than_a_hand_is_not_the_hand() {
     let got = at_joint(&plate);
     assert!(got.is_none(), "a palm of {:?} m", got.map(|d| d.palm_r_m));
 }
+
+/// `pointpath hand --background` learns the background as the teach loop does: the tracker's
+/// raw gestures, frame by frame, are those of detection against a background learned with the
+/// detected hands kept out (`eval hand`'s loop), and differ from detection without one on at
+/// least one frame of a randomized teach-in (tuning seed 653: the operator beside the part,
+/// the hands rising in front of it), so the learning is not a no-op.
+#[test]
+fn the_hand_trackers_learned_background_is_the_teach_loops() {
+    use pointpath::background::Background;
+    use pointpath::hand::track::HandTracker;
+    use pointpath::hand::{detect_bg, occluder_pixels};
+    let rs = pointpath::scene::random::generate(653);
+    let mut scene = Scene::from_config(rs.cfg.clone(), std::path::Path::new("random")).unwrap();
+    let k = scene.intrinsics;
+    let p = HandParams::default();
+    let mut learned = HandTracker::new(k, p, true);
+    let mut none = HandTracker::new(k, p, false);
+    let mut bg = Background::new(k, Default::default());
+    let (mut frames, mut differ) = (0, 0);
+    for i in (0..scene.frame_count()).take(120) {
+        let f = scene.render(i).frame;
+        let dets = detect_bg(&f, &k, &p, (bg.frames() > 0).then_some(&bg));
+        bg.push_except(&f.depth, &occluder_pixels(&dets, &f.depth, &k));
+        let want: Vec<_> = dets.iter().map(|d| (d.source, d.raw)).collect();
+        let got: Vec<_> = learned
+            .push(&f)
+            .hands
+            .iter()
+            .map(|h| (h.detection.source, h.detection.raw))
+            .collect();
+        assert_eq!(got, want, "frame {i}");
+        let bare: Vec<_> = none
+            .push(&f)
+            .hands
+            .iter()
+            .map(|h| (h.detection.source, h.detection.raw))
+            .collect();
+        differ += (bare != want) as usize;
+        frames += 1;
+    }
+    assert_eq!(frames, 120);
+    assert!(differ > 0, "no frame of 120 differs without a background");
+}
