@@ -440,26 +440,22 @@ fn the_hand_trackers_learned_background_is_the_teach_loops() {
     let mut learned = HandTracker::new(k, p, true);
     let mut none = HandTracker::new(k, p, false);
     let mut bg = Background::new(k, Default::default());
+    // A tracker's raw reading of a frame: which hand, what gesture.
+    let reads = |t: &mut HandTracker, f: &pointpath::frame::Frame| -> Vec<_> {
+        t.push(f)
+            .hands
+            .iter()
+            .map(|h| (h.detection.source, h.detection.raw))
+            .collect()
+    };
     let (mut frames, mut differ) = (0, 0);
     for i in (0..scene.frame_count()).take(120) {
         let f = scene.render(i).frame;
         let dets = detect_bg(&f, &k, &p, (bg.frames() > 0).then_some(&bg));
         bg.push_except(&f.depth, &occluder_pixels(&dets, &f.depth, &k));
         let want: Vec<_> = dets.iter().map(|d| (d.source, d.raw)).collect();
-        let got: Vec<_> = learned
-            .push(&f)
-            .hands
-            .iter()
-            .map(|h| (h.detection.source, h.detection.raw))
-            .collect();
-        assert_eq!(got, want, "frame {i}");
-        let bare: Vec<_> = none
-            .push(&f)
-            .hands
-            .iter()
-            .map(|h| (h.detection.source, h.detection.raw))
-            .collect();
-        differ += (bare != want) as usize;
+        assert_eq!(reads(&mut learned, &f), want, "frame {i}");
+        differ += (reads(&mut none, &f) != want) as usize;
         frames += 1;
     }
     assert_eq!(frames, 120);

@@ -332,10 +332,7 @@ fn repair(
     // Holes: flood the non-hand pixels from the border; what is not reached is inside.
     let mut outside = vec![false; rw * rh];
     let mut stack: Vec<usize> = (0..rw * rh)
-        .filter(|&i| {
-            let (x, y) = (i % rw, i / rw);
-            (x == 0 || y == 0 || x + 1 == rw || y + 1 == rh) && !mask[i]
-        })
+        .filter(|&i| roi.on_border(i) && !mask[i])
         .collect();
     for &i in &stack {
         outside[i] = true;
@@ -369,11 +366,11 @@ fn repair(
 /// (a forearm is 5–8 cm wide: 10 px at 2.5 m; a pixel or two is a silhouette's noise).
 const ARM_AT_BORDER_PX: usize = 4;
 
-/// Whether the mask leaves the ROI: at least [`ARM_AT_BORDER_PX`] of its pixels on the border.
+/// Whether the mask leaves the ROI: at least [`ARM_AT_BORDER_PX`] of its pixels on the border
+/// (the sources [`palm_at_arm_end`] measures from when it is given no joint).
 fn leaves_roi(sh: &Shape) -> bool {
-    let (w, h) = (sh.roi.w, sh.roi.h);
-    (0..w * h)
-        .filter(|&i| sh.mask[i] && (i % w == 0 || i / w == 0 || i % w + 1 == w || i / w + 1 == h))
+    (0..sh.roi.w * sh.roi.h)
+        .filter(|&i| sh.mask[i] && sh.roi.on_border(i))
         .count()
         >= ARM_AT_BORDER_PX
 }
@@ -412,7 +409,7 @@ fn palm_at_arm_end(sh: &Shape, circles: &[Circle], from: Option<(f64, f64)>) -> 
             let i = y * w + x;
             let source = match &near_joint {
                 Some(f) => f(i),
-                None => x == 0 || y == 0 || x + 1 == w || y + 1 == h,
+                None => sh.roi.on_border(i),
             };
             if sh.mask[i] && source {
                 dist[i] = 0;
@@ -1278,7 +1275,7 @@ fn reaching_tips(
             n += 1;
             joins = joins || continues_hand(i);
             let (bx, by) = (i % roi.w, i / roi.w);
-            border |= bx == 0 || by == 0 || bx + 1 == roi.w || by + 1 == roi.h;
+            border |= roi.on_border(i);
             let a = bx as f64 * across[0] + by as f64 * across[1];
             group_span = (group_span.0.min(a), group_span.1.max(a));
             if far[i] > far[best] {
@@ -1524,11 +1521,7 @@ fn away_tips(
     if !cand.contains(&true) {
         return (Vec::new(), Vec::new());
     }
-    // A pixel on the ROI's border, and the area a pixel covers (m²).
-    let on_border = |j: usize| {
-        let (x, y) = (j % roi.w, j / roi.w);
-        x == 0 || y == 0 || x + 1 == roi.w || y + 1 == roi.h
-    };
+    // The area a pixel covers (m²).
     let footprint = |j: usize| (depth(j) / k.fx) * (depth(j) / k.fy);
     let (mut seen, mut tips, mut pixels) = (vec![false; n], Vec::new(), Vec::new());
     for start in 0..n {
@@ -1543,7 +1536,7 @@ fn away_tips(
         let joins = |j: usize, i: usize| cut[i] && (depth(i) - depth(j)).abs() <= AWAY_STEP_M;
         while let Some(j) = stack.pop() {
             group.push(j);
-            border |= on_border(j);
+            border |= roi.on_border(j);
             if continues_mask(frame, k, sh, j, |_| true) {
                 base.push(j);
             }
@@ -1574,7 +1567,8 @@ fn away_tips(
             // face at its end: the finger is the narrow part of the group from the hand on.
             group = narrow_from_base(&group, &base, roi, k, depth, joins);
             let area: f64 = group.iter().map(|&j| footprint(j)).sum();
-            if group.len() < 3 || group.iter().any(|&j| on_border(j)) || area > AWAY_MAX_AREA_M2 {
+            if group.len() < 3 || group.iter().any(|&j| roi.on_border(j)) || area > AWAY_MAX_AREA_M2
+            {
                 continue;
             }
         }

@@ -296,6 +296,14 @@ struct Roi {
     h: usize,
 }
 
+impl Roi {
+    /// Whether ROI pixel `j` (row-major in the ROI) lies on the ROI's border.
+    fn on_border(&self, j: usize) -> bool {
+        let (x, y) = (j % self.w, j / self.w);
+        x == 0 || y == 0 || x + 1 == self.w || y + 1 == self.h
+    }
+}
+
 /// Detects the hands of one frame: the skeleton's hands when a body is tracked, else the nearest
 /// compact blob. Returns no detection (never an error) for a hand that is not there.
 pub fn detect(frame: &Frame, k: &Intrinsics, p: &HandParams) -> Vec<HandDetection> {
