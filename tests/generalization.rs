@@ -337,20 +337,6 @@ fn a_jittering_wrist_joint_does_not_move_the_palm_onto_the_forearm() {
     teaches(653, "flying_removed", "mixed");
 }
 
-// A time-of-flight camera mixes a silhouette's pixels with what lies behind it; with random
-// flying pixels (tuning seed 691: 85 % of the silhouette's pixels, any depth between the hand
-// at 1.7 m and the background) a pointing finger 1–2 px wide is a diagonal chain of pixels that
-// three flying pixels in a row cut 8 px before its tip, and the hand read `fist`: `point` in 23
-// of 72 raised pointing frames, and no gesture was taught. The mask now bridges a flying pixel
-// (a depth on no surface: no neighbour within `hand::roi::STRAY_DZ_M`) as it does no data, and
-// the tip's depth leaves such pixels out (with them it read 5–10 cm too far): `point` in 49 of
-// 72, `fist` in 91 of 98 (82 before).
-#[test]
-fn a_thin_finger_cut_by_flying_pixels_still_points() {
-    reads_at_least(691, (60, 80), 60, 85);
-    teaches(691, "random_flying", "hover");
-}
-
 // A Kinect v1 class sensor returns nothing from skin seen at a grazing angle: in tuning seed 55
 // (structured light, left hand, hovering at 1.2 m) the pointing finger's knuckles leave a hole
 // six rows tall between the palm's pixels and the rest of the finger, wider than the two pixels

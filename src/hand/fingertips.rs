@@ -744,10 +744,7 @@ fn continued_beyond(
 
 /// The 3D fingertip: the contour peak moved a finger radius toward the palm (inside the
 /// silhouette, away from its flying pixels), at the median depth of the hand pixels within two
-/// pixels of there that lie on a surface: a flying pixel the mask took in ([`super::roi::flying`])
-/// takes any depth behind the finger (tuning seed 691, random flying pixels: a tip 1–2 px wide at
-/// 1.7 m read 5–10 cm too far with them, its pixel right), and a low percentile instead takes
-/// the knuckles in front of a finger pointing away (tuning seed 657: 9 cm too near).
+/// pixels of there.
 pub(super) fn tip_3d(
     frame: &Frame,
     k: &Intrinsics,
@@ -769,7 +766,7 @@ pub(super) fn tip_3d(
         for x in (tx - 2.0).floor().max(0.0) as usize..=((tx + 2.0).ceil() as usize).min(roi.w - 1)
         {
             let d = frame.depth[(roi.y0 + y) * w + roi.x0 + x];
-            if mask[y * roi.w + x] && d > 0 && !super::roi::flying(frame, k, roi, x, y) {
+            if mask[y * roi.w + x] && d > 0 {
                 ds.push(d);
             }
         }

@@ -141,9 +141,8 @@ pub const PALM_DEPTH_OF_INFERRED_JOINT_M: f64 = 0.20;
 pub const PALM_NEAR_JOINT_M: f64 = 0.08;
 
 /// The 8-connected component of `band` pixels in the ROI nearest to `near` (within `search` px),
-/// bridging gaps of up to [`MAX_GAP_PX`] no-data or flying pixels (see [`STRAY_DZ_M`]) along
-/// rows and columns, and of up to [`MAX_GAP_M`] onto a pixel within [`MAX_GAP_DZ_M`] of the
-/// depth the gap leaves.
+/// bridging gaps of up to [`MAX_GAP_PX`] no-data pixels along rows and columns, and of up to
+/// [`MAX_GAP_M`] onto a pixel within [`MAX_GAP_DZ_M`] of the depth the gap leaves.
 pub(super) fn band_component(
     frame: &Frame,
     k: &Intrinsics,
@@ -181,10 +180,6 @@ pub(super) fn band_component(
     let (sx, sy) = seed?;
     let depth_at = |x: usize, y: usize| frame.depth[(roi.y0 + y) * w + roi.x0 + x] as f64 / 1000.0;
     let nodata = |x: usize, y: usize| depth_at(x, y) == 0.0;
-    // A flying pixel: a depth outside the band that lies on no surface, none of its 8
-    // neighbours within STRAY_DZ_M of it (a pixel that mixes a silhouette with what lies far
-    // behind it takes any depth between the two). It says no more than a no-data pixel does.
-    let stray = |x: usize, y: usize| !inb(x, y) && flying(frame, k, roi, x, y);
     let mut mask = vec![false; roi.w * roi.h];
     let mut stack = vec![(sx, sy)];
     mask[sy * roi.w + sx] = true;
@@ -217,7 +212,7 @@ pub(super) fn band_component(
                     }
                     break;
                 }
-                if !nodata(xx, yy) && !stray(xx, yy) {
+                if !nodata(xx, yy) {
                     break;
                 }
             }
@@ -239,32 +234,6 @@ pub(super) fn band_component(
     }
     Some(mask)
 }
-
-/// Whether ROI pixel (`x`, `y`) is a flying pixel: valid, with no 8-neighbour within
-/// [`STRAY_DZ_M`] of its depth (it lies on no surface).
-pub(super) fn flying(frame: &Frame, k: &Intrinsics, roi: &Roi, x: usize, y: usize) -> bool {
-    let w = k.width as usize;
-    let depth_at = |x: usize, y: usize| frame.depth[(roi.y0 + y) * w + roi.x0 + x] as f64 / 1000.0;
-    let z = depth_at(x, y);
-    z > 0.0
-        && !(y.saturating_sub(1)..=(y + 1).min(roi.h - 1)).any(|ny| {
-            (x.saturating_sub(1)..=(x + 1).min(roi.w - 1)).any(|nx| {
-                (nx, ny) != (x, y) && {
-                    let zn = depth_at(nx, ny);
-                    zn > 0.0 && (zn - z).abs() <= STRAY_DZ_M
-                }
-            })
-        })
-}
-
-/// A valid pixel with no 8-neighbour within this depth of its own is a flying pixel, which the
-/// mask bridges (outside the band) as it does no data, metres: a surface's neighbouring pixels
-/// differ by under 5 cm up to an 80° grazing view at 3 m (an 8 mm pixel footprint: 4.6 cm),
-/// while a pixel that mixes a finger with a background 0.5–3 m behind it takes any depth in
-/// between.
-/// Tuning seed 691 (random flying pixels, 85 % of a silhouette's pixels): a pointing finger
-/// 1–2 px wide at 1.7 m was cut 8 px before its tip by three flying pixels and read `fist`.
-pub const STRAY_DZ_M: f64 = 0.05;
 
 /// The widest run of no-data pixels the hand's mask bridges onto any pixel of the band, pixels.
 pub const MAX_GAP_PX: usize = 2;
@@ -318,46 +287,18 @@ mod tests {
         )
     }
 
-    /// The 40 × 20 frame as the ROI, and a band that takes the hand (nearer than 1.1 m).
-    fn whole_roi() -> (Roi, impl Fn(usize, u16) -> bool + Copy) {
+    /// Any band pixel across at most MAX_GAP_PX no-data pixels joins the mask; across a wider
+    /// gap, up to MAX_GAP_M (7 px at 1 m here), only a surface at the near side's depth does
+    /// (a finger beyond its lost knuckles), not one 6 cm behind (another body part in the band).
+    #[test]
+    fn the_mask_bridges_narrow_no_data_gaps_only() {
         let roi = Roi {
             x0: 0,
             y0: 0,
             w: 40,
             h: 20,
         };
-        (roi, |_: usize, d: u16| d > 0 && d < 1100)
-    }
-
-    /// A gap of flying pixels (depths on no surface: each 0.7–2.1 m from its neighbours) is
-    /// bridged as no data is; the same gap on a surface behind the hand (the 1.3 m wall, or a
-    /// ramp whose neighbours differ by 3 cm) is not.
-    #[test]
-    fn the_mask_bridges_flying_pixels_but_not_a_surface() {
-        let (roi, band) = whole_roi();
-        for (fill, bridged) in [("flying", true), ("wall", false), ("ramp", false)] {
-            let (mut f, k) = split(3, 1000);
-            for y in 5..15 {
-                for x in 12..15 {
-                    f.depth[y * 40 + x] = match fill {
-                        "flying" => [1900, 2600, 3300, 4000, 4700][(x + 2 * y) % 5],
-                        "wall" => 1300,
-                        _ => 1300 + 30 * (x as u16 - 12),
-                    };
-                }
-            }
-            let m = band_component(&f, &k, &roi, band, (5, 10), 3).unwrap();
-            assert_eq!(m[10 * 40 + 25], bridged, "a gap of {fill} pixels");
-            assert_eq!(flying(&f, &k, &roi, 13, 10), fill == "flying", "{fill}");
-        }
-    }
-
-    /// Any band pixel across at most MAX_GAP_PX no-data pixels joins the mask; across a wider
-    /// gap, up to MAX_GAP_M (7 px at 1 m here), only a surface at the near side's depth does
-    /// (a finger beyond its lost knuckles), not one 6 cm behind (another body part in the band).
-    #[test]
-    fn the_mask_bridges_narrow_no_data_gaps_only() {
-        let (roi, band) = whole_roi();
+        let band = |_: usize, d: u16| d > 0 && d < 1100;
         let long = (MAX_GAP_M * 365.0 / 1.0) as usize;
         assert_eq!(long, 7);
         for (far_mm, widest) in [(1000u16, long), (1008, long), (1060, MAX_GAP_PX)] {
