@@ -217,7 +217,7 @@ fn randomized_teach_in_false_points_while_the_hand_closes() {
 /// fist read as fist, fist frames).
 fn gesture_reads(seed: u64) -> (usize, usize, usize, usize) {
     use pointpath::hand::gesture::Gesture;
-    use pointpath::hand::{detect_bg, occluder_pixels, HandParams, HandSource};
+    use pointpath::hand::{detect_learned, learn_background, HandParams, HandSource};
     let rs = pointpath::scene::random::generate(seed);
     let mut scene =
         pointpath::scene::Scene::from_config(rs.cfg.clone(), std::path::Path::new("random"))
@@ -232,16 +232,8 @@ fn gesture_reads(seed: u64) -> (usize, usize, usize, usize) {
     let mut n = (0, 0, 0, 0);
     for i in 0..scene.frame_count() {
         let rf = scene.render(i);
-        let dets = detect_bg(
-            &rf.frame,
-            &k,
-            &HandParams::default(),
-            (bg.frames() > 0).then_some(&bg),
-        );
-        bg.push_except(
-            &rf.frame.depth,
-            &occluder_pixels(&dets, &rf.frame.depth, &k),
-        );
+        let dets = detect_learned(&rf.frame, &k, &HandParams::default(), &bg);
+        learn_background(&mut bg, &rf.frame.depth, &dets, &k);
         let Some(th) = rf.truth.hands.iter().find(|h| h.side == side) else {
             continue;
         };

@@ -432,7 +432,7 @@ fn a_palm_larger_than_a_hand_is_not_the_hand() {
 fn the_hand_trackers_learned_background_is_the_teach_loops() {
     use pointpath::background::Background;
     use pointpath::hand::track::HandTracker;
-    use pointpath::hand::{detect_bg, occluder_pixels};
+    use pointpath::hand::{detect_learned, learn_background};
     let rs = pointpath::scene::random::generate(653);
     let mut scene = Scene::from_config(rs.cfg.clone(), std::path::Path::new("random")).unwrap();
     let k = scene.intrinsics;
@@ -451,8 +451,8 @@ fn the_hand_trackers_learned_background_is_the_teach_loops() {
     let (mut frames, mut differ) = (0, 0);
     for i in (0..scene.frame_count()).take(120) {
         let f = scene.render(i).frame;
-        let dets = detect_bg(&f, &k, &p, (bg.frames() > 0).then_some(&bg));
-        bg.push_except(&f.depth, &occluder_pixels(&dets, &f.depth, &k));
+        let dets = detect_learned(&f, &k, &p, &bg);
+        learn_background(&mut bg, &f.depth, &dets, &k);
         let want: Vec<_> = dets.iter().map(|d| (d.source, d.raw)).collect();
         assert_eq!(reads(&mut learned, &f), want, "frame {i}");
         differ += (reads(&mut none, &f) != want) as usize;

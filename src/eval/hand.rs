@@ -2,7 +2,7 @@
 //! skeleton's HandTip joint, false-tip rate and time per hand, on rendered sequences.
 
 use crate::hand::gesture::{Debouncer, Gesture};
-use crate::hand::{detect_bg, HandParams, HandSource};
+use crate::hand::{detect_learned, learn_background, HandParams, HandSource};
 use crate::scene::Scene;
 use serde::Serialize;
 
@@ -103,12 +103,9 @@ pub fn run(
         for i in 0..n {
             let rf = scene.render(i);
             let t0 = std::time::Instant::now();
-            let dets = detect_bg(&rf.frame, &k, p, (bg.frames() > 0).then_some(&bg));
+            let dets = detect_learned(&rf.frame, &k, p, &bg);
             t_total += t0.elapsed().as_secs_f64() * 1000.0;
-            bg.push_except(
-                &rf.frame.depth,
-                &crate::hand::occluder_pixels(&dets, &rf.frame.depth, &k),
-            );
+            learn_background(&mut bg, &rf.frame.depth, &dets, &k);
             hands += dets.len().max(1);
             progress.inc(1);
             let Some(th) = rf.truth.hands.iter().find(|h| h.side == side) else {

@@ -343,6 +343,28 @@ pub fn detect_bg(
     out
 }
 
+/// As [`detect_bg`] with the background learned so far, the way the teach loop detects: none
+/// before the model holds a frame.
+pub fn detect_learned(
+    frame: &Frame,
+    k: &Intrinsics,
+    p: &HandParams,
+    bg: &Background,
+) -> Vec<HandDetection> {
+    detect_bg(frame, k, p, (bg.frames() > 0).then_some(bg))
+}
+
+/// Teaches `bg` a frame's depth with its detected hands kept out ([`occluder_pixels`]), after
+/// they were detected in front of it ([`detect_learned`]).
+pub fn learn_background(
+    bg: &mut Background,
+    depth: &[u16],
+    dets: &[HandDetection],
+    k: &Intrinsics,
+) {
+    bg.push_except(depth, &occluder_pixels(dets, depth, k));
+}
+
 /// Where the arm comes from: a joint's pixel and 3D position (the direction is taken to the
 /// detected palm centre) and which joint it is, or an image direction.
 #[derive(Clone, Copy, Debug)]

@@ -53,10 +53,12 @@ impl HandTracker {
 
     /// Detects the hands of `f` and advances each hand's debouncer.
     pub fn push(&mut self, f: &Frame) -> FrameHands {
-        let bg = self.bg.as_ref().filter(|b| b.frames() > 0);
-        let dets = detect_bg(f, &self.k, &self.p, bg);
+        let dets = match &self.bg {
+            Some(b) => super::detect_learned(f, &self.k, &self.p, b),
+            None => detect_bg(f, &self.k, &self.p, None),
+        };
         if let Some(b) = self.bg.as_mut() {
-            b.push_except(&f.depth, &super::occluder_pixels(&dets, &f.depth, &self.k));
+            super::learn_background(b, &f.depth, &dets, &self.k);
         }
         let mut blobs = 0;
         let hands = dets

@@ -7,7 +7,7 @@ use super::{Action, StateMachine, TeachParams};
 use crate::background::{Background, BackgroundParams};
 use crate::edge::{find_edge, EdgeParams, EdgeResult, Method};
 use crate::frame::{Frame, Intrinsics};
-use crate::hand::{detect_bg, HandParams};
+use crate::hand::{detect_learned, learn_background, HandParams};
 use crate::params::PreprocessConfig;
 use crate::plane::{grow_with_retry, GrowParams, Grower, NormalFrame, PlaneError, Region};
 use crate::preprocess::NormalFrameBuilder;
@@ -432,8 +432,7 @@ impl Teacher {
         self.keys(f.t_ms)?;
         // The hands stand in front of the background learned so far; then this frame teaches the
         // background (a hand is an occluder and does not enter it).
-        let bg = (self.bg.frames() > 0).then_some(&self.bg);
-        let dets = detect_bg(f, &self.k, &self.o.hand, bg);
+        let dets = detect_learned(f, &self.k, &self.o.hand, &self.bg);
         let primary = self.hands.choose(&dets);
         if let Some(d) = self.hands.take_handed_over() {
             self.sm.hand_over(d);
@@ -445,10 +444,7 @@ impl Teacher {
         if self.o.view_png.is_some() || self.display.is_some() || self.recorder.is_some() {
             self.shown_hand = primary.cloned();
         }
-        self.bg.push_except(
-            &f.depth,
-            &crate::hand::occluder_pixels(&dets, &f.depth, &self.k),
-        );
+        learn_background(&mut self.bg, &f.depth, &dets, &self.k);
         for a in actions {
             self.act(f.t_ms, a)?;
         }
