@@ -329,6 +329,21 @@ fn a_jittering_wrist_joint_does_not_move_the_palm_onto_the_forearm() {
     teaches(653, "flying_removed", "mixed");
 }
 
+// A time-of-flight camera mixes a silhouette's pixels with what lies behind it; with random
+// flying pixels (tuning seed 691: 85 % of the silhouette's pixels, any depth between the hand
+// at 1.7 m and the background) a pointing finger 1–2 px wide is a diagonal chain of pixels that
+// three flying pixels in a row cut 8 px before its tip, and the hand read `fist`: `point` in 23
+// of 72 raised pointing frames, and no gesture was taught. The mask now bridges a flying pixel
+// (a depth on no surface: no neighbour within `hand::roi::STRAY_DZ_M`) as it does no data, onto
+// what it did not reach without (so an open hand's valleys stay open), and the tip's depth
+// leaves such pixels out (with them it read 5–10 cm too far): `point` in 46 of 72, `fist` in
+// 83 of 98 (82 before).
+#[test]
+fn a_thin_finger_cut_by_flying_pixels_still_points() {
+    reads_at_least(691, (60, 80), 60, 80);
+    teaches(691, "random_flying", "hover");
+}
+
 // A Kinect v1 class sensor returns nothing from skin seen at a grazing angle: in tuning seed 55
 // (structured light, left hand, hovering at 1.2 m) the pointing finger's knuckles leave a hole
 // six rows tall between the palm's pixels and the rest of the finger, wider than the two pixels
@@ -735,6 +750,18 @@ fn a_face_hidden_along_the_edge_does_not_end_it() {
 fn a_thin_distant_finger_read_point_and_fist_in_turn_is_taught() {
     teaches(96, "random_flying", "hover");
     teaches(296, "random_flying", "hover");
+}
+
+// Seed 296's hand is raised at 1.04 m with its forearm toward the camera (the elbow 24 cm
+// behind the hand): the elbow's pixel lies 4 cm beside the hand joint's, and the mask's "far
+// end from the elbow" was the wrist at the image's top, where the palm circle sat; the
+// pointing tip then lay beyond its arm circle, and the hand read `point` in 57 of 75 pointing
+// frames, mostly through `fist` in turn (a frame more of them and nothing was taught). An
+// elbow out of view (`hand::roi::FOREARM_IN_VIEW`) no longer says which end of the mask the
+// arm is: 75 of 75, and `fist` in 112 of 113 (108 before).
+#[test]
+fn a_forearm_toward_the_camera_does_not_put_the_palm_on_the_wrist() {
+    reads_at_least(296, (60, 100), 95, 95);
 }
 
 // A hand bent down at the wrist, its finger pointing away at a face below: the fingertip lies

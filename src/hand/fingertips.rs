@@ -172,7 +172,8 @@ pub(super) fn analyse(
         // A wrist joint jitters by about its distance from the palm (held-out 32093: 5 cm,
         // from one side of the palm to the other, so the forearm's end read as the palm in half
         // the frames of a hold): where the forearm leaves the ROI, that is where the arm comes
-        // from, as in the paper; the wrist only where the mask does not reach the border.
+        // from, as in the paper; the wrist only where the mask does not reach the border. So
+        // too an elbow out of view (a forearm toward the camera: tuning seed 296).
         let from = joint
             .filter(|_| arm_joint == Some(ArmJoint::Elbow) || !leaves_roi(&sh))
             .map(|(j, _)| (j[0] - roi.x0 as f64, j[1] - roi.y0 as f64));
@@ -744,7 +745,10 @@ fn continued_beyond(
 
 /// The 3D fingertip: the contour peak moved a finger radius toward the palm (inside the
 /// silhouette, away from its flying pixels), at the median depth of the hand pixels within two
-/// pixels of there.
+/// pixels of there that lie on a surface: a flying pixel the mask took in ([`super::roi::flying`])
+/// takes any depth behind the finger (tuning seed 691, random flying pixels: a tip 1–2 px wide at
+/// 1.7 m read 5–10 cm too far with them, its pixel right), and a low percentile instead takes
+/// the knuckles in front of a finger pointing away (tuning seed 657: 9 cm too near).
 pub(super) fn tip_3d(
     frame: &Frame,
     k: &Intrinsics,
@@ -766,7 +770,7 @@ pub(super) fn tip_3d(
         for x in (tx - 2.0).floor().max(0.0) as usize..=((tx + 2.0).ceil() as usize).min(roi.w - 1)
         {
             let d = frame.depth[(roi.y0 + y) * w + roi.x0 + x];
-            if mask[y * roi.w + x] && d > 0 {
+            if mask[y * roi.w + x] && d > 0 && !super::roi::flying(frame, k, roi, x, y) {
                 ds.push(d);
             }
         }
@@ -1179,7 +1183,7 @@ fn neighbours_within(roi: &Roi, j: usize, r: i64) -> impl Iterator<Item = usize>
         .map(move |(xx, yy)| yy as usize * roi.w + xx as usize)
 }
 
-fn dist3(a: [f64; 3], b: [f64; 3]) -> f64 {
+pub(super) fn dist3(a: [f64; 3], b: [f64; 3]) -> f64 {
     ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
 }
 

@@ -378,6 +378,10 @@ enum WristHint {
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 enum ArmJoint {
     Elbow,
+    /// The elbow of a forearm pointing toward or away from the camera
+    /// ([`roi::FOREARM_IN_VIEW`]): its pixel lies beside the hand in any direction, so it
+    /// gives the arm's direction but not which end of the mask the arm is.
+    ElbowOutOfView,
     Wrist,
 }
 

@@ -41,6 +41,10 @@ pub(super) fn detect_at_joint(
         .zip([ArmJoint::Elbow, ArmJoint::Wrist])
         .find_map(|(j, a)| {
             let (px, j) = joint_px(b, j, k)?;
+            let a = match a {
+                ArmJoint::Elbow if !in_view(px, j.p, hp, joint.p, k) => ArmJoint::ElbowOutOfView,
+                a => a,
+            };
             Some(WristHint::Point(px, j.p, a))
         });
     // The hand's depth: the nearest surface around the joint (the joint jitters by centimetres,
@@ -125,6 +129,23 @@ pub(super) fn detect_at_joint(
     ((d.palm_p[2] - hz).abs() <= limit).then_some(d)
 }
 
+/// Whether the forearm from a joint (pixel `px`, point `p`) to the hand joint (`hp`, `h`) lies
+/// near enough to the image plane for the joint's pixel to say where the arm comes from: its
+/// image length at least [`FOREARM_IN_VIEW`] of its length in 3D.
+fn in_view(px: [f64; 2], p: [f64; 3], hp: [f64; 2], h: [f64; 3], k: &Intrinsics) -> bool {
+    let along = (px[0] - hp[0]).hypot(px[1] - hp[1]) * h[2] / k.fx;
+    along >= FOREARM_IN_VIEW * super::fingertips::dist3(p, h)
+}
+
+/// A forearm whose image is shorter than this share of its length points toward or away from
+/// the camera (over 60° out of the image plane), and its elbow's pixel lies beside the hand in
+/// any direction: tuning seed 296 (hand raised at 1.04 m, elbow 24 cm behind it): the elbow's
+/// pixel 4 cm from the hand joint's, the wrist above the palm at the image's top, and the
+/// "far end from the elbow" was the wrist: the palm circle sat there and the pointing tip lay
+/// beyond its arm circle (`fist` in 18 of 75 pointing frames). The palm is then the far end
+/// from the ROI's border where the mask leaves it, as without a joint.
+pub const FOREARM_IN_VIEW: f64 = 0.5;
+
 /// The farthest the palm centre's depth lies from a tracked hand joint's, metres: 3σ of the
 /// joint's jitter (σ up to 4 cm per axis for a Kinect v2 hand joint, the randomized scenes'
 /// range, `scene::random`) and the 3 cm the hand's front surface lies before the joint. On
@@ -141,8 +162,9 @@ pub const PALM_DEPTH_OF_INFERRED_JOINT_M: f64 = 0.20;
 pub const PALM_NEAR_JOINT_M: f64 = 0.08;
 
 /// The 8-connected component of `band` pixels in the ROI nearest to `near` (within `search` px),
-/// bridging gaps of up to [`MAX_GAP_PX`] no-data pixels along rows and columns, and of up to
-/// [`MAX_GAP_M`] onto a pixel within [`MAX_GAP_DZ_M`] of the depth the gap leaves.
+/// bridging gaps of up to [`MAX_GAP_PX`] no-data or flying pixels (see [`STRAY_DZ_M`]; flying
+/// pixels only onto what the mask does not reach without them) along rows and columns, and of
+/// up to [`MAX_GAP_M`] onto a pixel within [`MAX_GAP_DZ_M`] of the depth the gap leaves.
 pub(super) fn band_component(
     frame: &Frame,
     k: &Intrinsics,
@@ -179,10 +201,45 @@ pub(super) fn band_component(
     }
     let (sx, sy) = seed?;
     let depth_at = |x: usize, y: usize| frame.depth[(roi.y0 + y) * w + roi.x0 + x] as f64 / 1000.0;
-    let nodata = |x: usize, y: usize| depth_at(x, y) == 0.0;
+    // A flying pixel: a depth outside the band that lies on no surface, none of its 8
+    // neighbours within STRAY_DZ_M of it (a pixel that mixes a silhouette with what lies far
+    // behind it takes any depth between the two). It says no more than a no-data pixel does.
+    let stray = |x: usize, y: usize| !inb(x, y) && flying(frame, k, roi, x, y);
+    let grow = |mask: &mut Vec<bool>, stack, first: Option<&[bool]>| {
+        grow_band(k, roi, (&inb, &depth_at, &stray), mask, stack, first)
+    };
     let mut mask = vec![false; roi.w * roi.h];
-    let mut stack = vec![(sx, sy)];
     mask[sy * roi.w + sx] = true;
+    grow(&mut mask, vec![(sx, sy)], None);
+    // A flying pixel is bridged only onto what the mask did not reach without it: a finger's
+    // part beyond a cut, not the finger beside it across a valley (the gestures scene's open
+    // hand at 0.8 m, whose valleys are full of mixed pixels, read `pistol` where it was).
+    if (0..roi.w * roi.h).any(|j| !mask[j] && stray(j % roi.w, j / roi.w)) {
+        let first = mask.clone();
+        let all = (0..roi.w * roi.h)
+            .filter(|&j| first[j])
+            .map(|j| (j % roi.w, j / roi.w))
+            .collect();
+        grow(&mut mask, all, Some(&first));
+    }
+    Some(mask)
+}
+
+/// Grows `mask` from `stack` as [`band_component`] describes; flying pixels are bridged only
+/// with `first` (the mask grown without them), onto pixels it does not hold.
+fn grow_band(
+    k: &Intrinsics,
+    roi: &Roi,
+    (inb, depth_at, stray): (
+        &dyn Fn(usize, usize) -> bool,
+        &dyn Fn(usize, usize) -> f64,
+        &dyn Fn(usize, usize) -> bool,
+    ),
+    mask: &mut [bool],
+    mut stack: Vec<(usize, usize)>,
+    first: Option<&[bool]>,
+) {
+    let nodata = |x: usize, y: usize| depth_at(x, y) == 0.0;
     while let Some((x, y)) = stack.pop() {
         // The longest jump from here: MAX_GAP_PX no-data pixels onto any band pixel, or up to
         // MAX_GAP_M onto a surface at this pixel's depth.
@@ -192,6 +249,7 @@ pub(super) fn band_component(
             // A step, or a jump over no-data pixels (a structured-light sensor loses thin
             // fingers in rows; skin seen at a grazing angle returns nothing), which then join
             // the mask.
+            let mut crossed_stray = false;
             for jump in 1..=long + 1 {
                 let (xx, yy) = (x as i64 + dx * jump, y as i64 + dy * jump);
                 if xx < 0 || yy < 0 || xx as usize >= roi.w || yy as usize >= roi.h {
@@ -201,6 +259,9 @@ pub(super) fn band_component(
                 let near_z =
                     jump <= MAX_GAP_PX as i64 + 1 || (depth_at(xx, yy) - z).abs() <= MAX_GAP_DZ_M;
                 if inb(xx, yy) && near_z {
+                    if crossed_stray && first.is_none_or(|f| f[yy * roi.w + xx]) {
+                        break;
+                    }
                     // The gap joins the mask even where its far side was reached another way.
                     for g in 1..jump {
                         let (gx, gy) = ((x as i64 + dx * g) as usize, (y as i64 + dy * g) as usize);
@@ -213,7 +274,10 @@ pub(super) fn band_component(
                     break;
                 }
                 if !nodata(xx, yy) {
-                    break;
+                    if first.is_none() || !stray(xx, yy) {
+                        break;
+                    }
+                    crossed_stray = true;
                 }
             }
         }
@@ -232,8 +296,33 @@ pub(super) fn band_component(
             }
         }
     }
-    Some(mask)
 }
+
+/// Whether ROI pixel (`x`, `y`) is a flying pixel: valid, with no 8-neighbour within
+/// [`STRAY_DZ_M`] of its depth (it lies on no surface).
+pub(super) fn flying(frame: &Frame, k: &Intrinsics, roi: &Roi, x: usize, y: usize) -> bool {
+    let w = k.width as usize;
+    let depth_at = |x: usize, y: usize| frame.depth[(roi.y0 + y) * w + roi.x0 + x] as f64 / 1000.0;
+    let z = depth_at(x, y);
+    z > 0.0
+        && !(y.saturating_sub(1)..=(y + 1).min(roi.h - 1)).any(|ny| {
+            (x.saturating_sub(1)..=(x + 1).min(roi.w - 1)).any(|nx| {
+                (nx, ny) != (x, y) && {
+                    let zn = depth_at(nx, ny);
+                    zn > 0.0 && (zn - z).abs() <= STRAY_DZ_M
+                }
+            })
+        })
+}
+
+/// A valid pixel with no 8-neighbour within this depth of its own is a flying pixel, which the
+/// mask bridges (outside the band) as it does no data, metres: a surface's neighbouring pixels
+/// differ by under 5 cm up to an 80° grazing view at 3 m (an 8 mm pixel footprint: 4.6 cm),
+/// while a pixel that mixes a finger with a background 0.5–3 m behind it takes any depth in
+/// between.
+/// Tuning seed 691 (random flying pixels, 85 % of a silhouette's pixels): a pointing finger
+/// 1–2 px wide at 1.7 m was cut 8 px before its tip by three flying pixels and read `fist`.
+pub const STRAY_DZ_M: f64 = 0.05;
 
 /// The widest run of no-data pixels the hand's mask bridges onto any pixel of the band, pixels.
 pub const MAX_GAP_PX: usize = 2;
@@ -287,18 +376,72 @@ mod tests {
         )
     }
 
-    /// Any band pixel across at most MAX_GAP_PX no-data pixels joins the mask; across a wider
-    /// gap, up to MAX_GAP_M (7 px at 1 m here), only a surface at the near side's depth does
-    /// (a finger beyond its lost knuckles), not one 6 cm behind (another body part in the band).
-    #[test]
-    fn the_mask_bridges_narrow_no_data_gaps_only() {
+    /// The 40 × 20 frame as the ROI, and a band that takes the hand (nearer than 1.1 m).
+    fn whole_roi() -> (Roi, impl Fn(usize, u16) -> bool + Copy) {
         let roi = Roi {
             x0: 0,
             y0: 0,
             w: 40,
             h: 20,
         };
-        let band = |_: usize, d: u16| d > 0 && d < 1100;
+        (roi, |_: usize, d: u16| d > 0 && d < 1100)
+    }
+
+    /// A gap of flying pixels (depths on no surface: each 0.7–2.1 m from its neighbours) is
+    /// bridged as no data is; the same gap on a surface behind the hand (the 1.3 m wall, or a
+    /// ramp whose neighbours differ by 3 cm) is not.
+    #[test]
+    fn the_mask_bridges_flying_pixels_but_not_a_surface() {
+        let (roi, band) = whole_roi();
+        for (fill, bridged) in [("flying", true), ("wall", false), ("ramp", false)] {
+            let (mut f, k) = split(3, 1000);
+            for y in 5..15 {
+                for x in 12..15 {
+                    f.depth[y * 40 + x] = match fill {
+                        "flying" => [1900, 2600, 3300, 4000, 4700][(x + 2 * y) % 5],
+                        "wall" => 1300,
+                        _ => 1300 + 30 * (x as u16 - 12),
+                    };
+                }
+            }
+            let m = band_component(&f, &k, &roi, band, (5, 10), 3).unwrap();
+            assert_eq!(m[10 * 40 + 25], bridged, "a gap of {fill} pixels");
+            assert_eq!(flying(&f, &k, &roi, 13, 10), fill == "flying", "{fill}");
+        }
+    }
+
+    /// A valley between two fingers full of flying pixels (the gap's columns in rows 5–10, the
+    /// palm joining both sides in rows 11–14) stays open: both fingers are reached through the
+    /// palm, so no flying pixel is bridged and none joins the mask; the open hand's valleys
+    /// are what k-curvature counts fingers by.
+    #[test]
+    fn the_mask_leaves_a_valley_of_flying_pixels_open() {
+        let (roi, band) = whole_roi();
+        let (mut f, k) = split(3, 1000);
+        for y in 5..15 {
+            for x in 12..15 {
+                f.depth[y * 40 + x] = if y <= 10 {
+                    [1900, 2600, 3300, 4000, 4700][(x + 2 * y) % 5]
+                } else {
+                    1000
+                };
+            }
+        }
+        let m = band_component(&f, &k, &roi, band, (5, 10), 3).unwrap();
+        assert!(m[10 * 40 + 25], "the far finger, through the palm");
+        for y in 5..=10 {
+            for x in 12..15 {
+                assert!(!m[y * 40 + x], "valley pixel ({x}, {y}) joined the mask");
+            }
+        }
+    }
+
+    /// Any band pixel across at most MAX_GAP_PX no-data pixels joins the mask; across a wider
+    /// gap, up to MAX_GAP_M (7 px at 1 m here), only a surface at the near side's depth does
+    /// (a finger beyond its lost knuckles), not one 6 cm behind (another body part in the band).
+    #[test]
+    fn the_mask_bridges_narrow_no_data_gaps_only() {
+        let (roi, band) = whole_roi();
         let long = (MAX_GAP_M * 365.0 / 1.0) as usize;
         assert_eq!(long, 7);
         for (far_mm, widest) in [(1000u16, long), (1008, long), (1060, MAX_GAP_PX)] {
