@@ -213,15 +213,15 @@ pub(super) fn band_component(
     grow(&mut mask, vec![(sx, sy)], None);
     // A flying pixel is bridged only onto what the mask did not reach without it: a finger's
     // part beyond a cut, not the finger beside it across a valley (the gestures scene's open
-    // hand at 0.8 m, whose valleys are full of mixed pixels, read `pistol` where it was).
-    if (0..roi.w * roi.h).any(|j| !mask[j] && stray(j % roi.w, j / roi.w)) {
-        let first = mask.clone();
-        let all = (0..roi.w * roi.h)
-            .filter(|&j| first[j])
-            .map(|j| (j % roi.w, j / roi.w))
-            .collect();
-        grow(&mut mask, all, Some(&first));
-    }
+    // hand at 0.8 m, whose valleys are full of mixed pixels, read `pistol` where it was). The
+    // second pass asks `stray` only where a run from the mask leaves the band, and adds nothing
+    // where no flying pixel lies there.
+    let first = mask.clone();
+    let all = (0..roi.w * roi.h)
+        .filter(|&j| first[j])
+        .map(|j| (j % roi.w, j / roi.w))
+        .collect();
+    grow(&mut mask, all, Some(&first));
     Some(mask)
 }
 
@@ -316,7 +316,7 @@ pub(super) fn flying(frame: &Frame, k: &Intrinsics, roi: &Roi, x: usize, y: usiz
 }
 
 /// A valid pixel with no 8-neighbour within this depth of its own is a flying pixel, which the
-/// mask bridges (outside the band) as it does no data, metres: a surface's neighbouring pixels
+/// mask bridges (outside the band) as it does no data, onto what it does not reach without, metres: a surface's neighbouring pixels
 /// differ by under 5 cm up to an 80° grazing view at 3 m (an 8 mm pixel footprint: 4.6 cm),
 /// while a pixel that mixes a finger with a background 0.5–3 m behind it takes any depth in
 /// between.
