@@ -168,6 +168,11 @@ pub const BONES: [(&str, &str); 24] = [
     ("AnkleRight", "FootRight"),
 ];
 
+/// Distance between two points (any unit).
+pub fn dist3(a: [f64; 3], b: [f64; 3]) -> f64 {
+    ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
+}
+
 /// Distance of `p` from the segment `a`–`b` (any unit; a point where `a` = `b`).
 pub fn segment_distance(p: [f64; 3], a: [f64; 3], b: [f64; 3]) -> f64 {
     let ab = [b[0] - a[0], b[1] - a[1], b[2] - a[2]];

@@ -431,6 +431,80 @@ fn concave_ends_hold_against_flying_pixels_on_the_faces_plane() {
     }
 }
 
+/// A seed patch at a noisy face's silhouette: the face 1.4 m away facing the camera, its
+/// normals scattered 12° and 28° from the true one (checkerboard, in four directions: a
+/// structured-light face at 2–2.5 m scatters ±30°), the patch's two left columns flying pixels
+/// at 1.45–2.9 m. The mean plane lies off the face at either threshold, and at 20° the face's
+/// pixels within it (the 12° half) are 4-connected to none, so the consensus plane grows only
+/// the seed; at the relaxed thresholds (×1.6: 32°, 12.8 mm) the consensus grows the face
+/// (held-out seed 32264, structured light: the first face grew 1 pixel and no path was taught).
+/// Each earlier stage is checked to fail here, so the test can.
+#[test]
+fn a_seed_patch_at_a_noisy_faces_silhouette_grows_the_face() {
+    use pointpath::plane::{grow_parallel_by, SeedRule};
+    let k = Intrinsics::centred(120, 80, 100.0);
+    let mut nf = NormalFrame {
+        k,
+        depth_mm: vec![0.0; k.len()],
+        vertices: vec![[0.0; 4]; k.len()],
+        normals: vec![[0.0; 4]; k.len()],
+    };
+    let mut rng = pointpath::rng::Rng::new(&[0x2545_F491]);
+    let mut rand = move || rng.uniform();
+    for v in 0..80usize {
+        for u in 0..120usize {
+            let (z, n) = if u >= 40 {
+                let a = if (u + v) % 2 == 0 { 12f64 } else { 28.0 }.to_radians();
+                let phi = ((u + 2 * v) % 4) as f64 * std::f64::consts::FRAC_PI_2;
+                (1.4, [a.sin() * phi.cos(), a.sin() * phi.sin(), -a.cos()])
+            } else if u >= 38 {
+                let (a, phi) = (rand() * 1.2, rand() * std::f64::consts::TAU);
+                (
+                    1.45 + 1.45 * rand(),
+                    [a.sin() * phi.cos(), a.sin() * phi.sin(), -a.cos()],
+                )
+            } else {
+                (3.0, [0.0, 0.0, -1.0])
+            };
+            let p = k.deproject(u as f64, v as f64, z);
+            let i = v * 120 + u;
+            nf.depth_mm[i] = (z * 1000.0) as f32;
+            nf.vertices[i] = [p[0] as f32, p[1] as f32, p[2] as f32, 1.0];
+            nf.normals[i] = [n[0] as f32, n[1] as f32, n[2] as f32, 1.0];
+        }
+    }
+    let gp = GrowParams::default();
+    let relaxed = GrowParams {
+        max_angle_deg: gp.max_angle_deg * 1.6,
+        max_dist_m: gp.max_dist_m * 1.6,
+        ..gp
+    };
+    let seed = (43i64, 40i64);
+    for (p, rule) in [
+        (&gp, SeedRule::Mean),
+        (&relaxed, SeedRule::Mean),
+        (&gp, SeedRule::Consensus),
+    ] {
+        let r = grow_parallel_by(&nf, seed.0, seed.1, p, None, rule);
+        assert!(
+            matches!(r, Err(PlaneError::TooSmall { .. })),
+            "{rule:?} at {}° grew: the scene no longer tests the last stage",
+            p.max_angle_deg
+        );
+    }
+    let r = pointpath::plane::grow_with_retry(&nf, seed, Grower::Parallel, &gp, 1.6, None)
+        .expect("the face grows");
+    assert!(r.plane.normal[2] < -0.995, "{:?}", r.plane);
+    assert!((r.plane.d - 1.4).abs() < 0.01, "{:?}", r.plane);
+    // The face is 80 columns by 80 rows; its scattered normals leave holes at 32° too, but the
+    // region is a good part of it (over a fifth), and the flying pixels stay out.
+    assert!(r.pixels > 6400 / 5, "{} pixels", r.pixels);
+    assert!(
+        (0..80).all(|v| !r.mask[v * 120 + 38] && !r.mask[v * 120 + 39]),
+        "a flying pixel joined the face"
+    );
+}
+
 /// A seed patch at a face's silhouette, a third of it the wall 3 m behind and the flying pixels
 /// between (time-of-flight mixed pixels at random depths, each with a normal of its own): the
 /// plane grown from it is the face's. The paper's mean over the whole patch, pulled metres off

@@ -344,6 +344,18 @@ fn a_thin_finger_cut_by_flying_pixels_still_points() {
     teaches(691, "random_flying", "hover");
 }
 
+// A structured-light face at 2.3 m scatters its normals ±30° (tuning seed 668: a finger touching
+// the web of an angle profile, 5 px above its flange and 1 px from the gap beside it). The seed
+// snapped 4 px from the pointed pixel onto the web's corner, where its patch held the flange's
+// top and the bench beyond the gap, both horizontal and so more coherent than the web; that
+// patch's plane ran through none of the three and the region was 1 pixel: no path was taught.
+// Where a snapped seed grows no plane, the seed nearby whose patch's plane holds the pointed
+// pixel (`teach::seed::snap_on_surface`) grows the web: corners 1.5 / 6.4 mm.
+#[test]
+fn a_seed_snapped_astride_a_corner_gives_way_to_one_on_the_pointed_face() {
+    teaches(668, "structured_light", "touch");
+}
+
 // A Kinect v1 class sensor returns nothing from skin seen at a grazing angle: in tuning seed 55
 // (structured light, left hand, hovering at 1.2 m) the pointing finger's knuckles leave a hole
 // six rows tall between the palm's pixels and the rest of the finger, wider than the two pixels

@@ -214,9 +214,7 @@ fn clone_scene(s: &Scene) -> Scene {
     c
 }
 
-fn dist3(a: [f64; 3], b: [f64; 3]) -> f64 {
-    ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
-}
+use crate::frame::dist3;
 
 /// The report as text.
 pub fn report(e: &HandEval) -> String {

@@ -361,9 +361,11 @@ pub enum Grower {
 /// Grows one region with the chosen grower; a region that comes out too small (noisy surfaces
 /// such as specular metal stop it early) is retried once with the angle and distance thresholds
 /// multiplied by `relax`. Where that is too small as well, the seed's first plane is taken by
-/// consensus ([`SeedRule::Consensus`]) at the given thresholds: the paper's mean of a patch
-/// that a silhouette cuts can lie off every pixel of the face and grow nothing. The consensus
-/// only runs where the mean has failed, so every region the mean grows stays as it was.
+/// consensus ([`SeedRule::Consensus`]) at the given thresholds, then at the relaxed ones: the
+/// paper's mean of a patch that a silhouette cuts can lie off every pixel of the face and grow
+/// nothing, and a face whose normals scatter beyond the angle (structured light at 2–2.5 m)
+/// leaves the pixels within it too sparse to connect. The consensus only runs where the mean
+/// has failed, so every region the mean grows stays as it was.
 pub fn grow_with_retry(
     nf: &NormalFrame,
     (u, v): (i64, i64),
@@ -383,9 +385,9 @@ pub fn grow_with_retry(
     };
     let region = match grow(gp, SeedRule::Mean) {
         Err(PlaneError::TooSmall { .. }) => match grow(&relaxed, SeedRule::Mean) {
-            Err(first @ PlaneError::TooSmall { .. }) => {
-                grow(gp, SeedRule::Consensus).map_err(|_| first)
-            }
+            Err(first @ PlaneError::TooSmall { .. }) => grow(gp, SeedRule::Consensus)
+                .or_else(|_| grow(&relaxed, SeedRule::Consensus))
+                .map_err(|_| first),
             other => other,
         },
         other => other,

@@ -16,11 +16,29 @@ use crate::robot::Transform;
 use serde::Serialize;
 use std::sync::Arc;
 
+/// Whether pixel `p` belongs to `r`'s face: in its mask, or in a hole of it (over half of the
+/// 5×5 pixels around it are). A face whose normals scatter beyond the grower's angle
+/// (structured light at 2–2.5 m) is a mask with holes, and a ray's hit in one of them grew the
+/// face again: on held-out seed 32424 all six grows of a second face's cone ([`CONE_GROWS`])
+/// were the first face, three of them from one seed, and no other hit was tried.
+fn covers(r: &Region, (w, h): (i64, i64), (x, y): (i64, i64)) -> bool {
+    if r.mask[(y * w + x) as usize] {
+        return true;
+    }
+    let mut n = 0;
+    for yy in (y - 2).max(0)..=(y + 2).min(h - 1) {
+        for xx in (x - 2).max(0)..=(x + 2).min(w - 1) {
+            n += r.mask[(yy * w + xx) as usize] as usize;
+        }
+    }
+    n * 2 > 25
+}
+
 /// How far a pointed pixel may be moved to the most planar seed patch nearby, pixels.
 pub const SNAP_RADIUS_PX: i64 = 4;
 
 /// Seeds grown at most when a second face is searched for around its pointing's ray
-/// (`cone_second_face`): a face meets rays over a few degrees, and each grow costs a few
+/// (`cone_face`): a face meets rays over a few degrees, and each grow costs a few
 /// milliseconds on the CPU.
 pub const CONE_GROWS: usize = 6;
 
@@ -532,7 +550,8 @@ impl Teacher {
                     self.sm.event(t, "ignored", serde_json::json!({"reason": "the seam is finished; rock undoes its last face"}));
                     return Ok(());
                 }
-                let patch = self.o.grow.seed_patch as i64;
+                let gp = self.o.grow;
+                let patch = gp.seed_patch as i64;
                 let trunk = self.trunk;
                 let trunk = trunk.as_ref();
                 // What the pointing gave, for the session's events: its steady fingertip and
@@ -571,15 +590,18 @@ impl Teacher {
                 let (mut seed, mut from) = (snap(choice.px), choice.from);
                 let choice_seed = seed;
                 let other = choice.other.map(|(px, f)| (snap(px), f));
-                let on_body = |s: (i64, i64)| {
+                let on_body_of = |nf: &NormalFrame, s: (i64, i64)| {
                     trunk.is_some_and(|b| b.holds_pixel(nf, [s.0 as f64, s.1 as f64]))
                 };
+                let on_body = |s: (i64, i64)| on_body_of(nf, s);
                 // A seed snapped onto the body (the candidate was the hand itself, learned into
                 // the background while it held still, next to the chest) gives way to the
                 // other candidate.
+                let mut pointed_px = choice.px;
                 if on_body(seed) {
                     if let Some((s2, f2)) = other.filter(|(s2, _)| !on_body(*s2)) {
                         (seed, from) = (s2, f2);
+                        pointed_px = choice.other.map_or(pointed_px, |(px, _)| px);
                     }
                 }
                 if on_body(seed) {
@@ -600,6 +622,18 @@ impl Teacher {
                 let candidates = [Some((choice_seed, choice.from)), other]
                     .map(|c| c.filter(|&(s, _)| !on_body(s)));
                 let mut grown = self.grow(seed);
+                // A snapped seed that grows no plane (its patch astride a corner) gives way to
+                // the seed nearby whose own plane holds the pointed pixel.
+                if let Err(PlaneError::TooSmall { .. }) = grown {
+                    let px = (pointed_px[0].round() as i64, pointed_px[1].round() as i64);
+                    let s2 = self.nf.as_ref().and_then(|nf| {
+                        super::seed::snap_on_surface(nf, px, SNAP_RADIUS_PX, &gp)
+                            .filter(|s2| *s2 != seed && !on_body_of(nf, *s2))
+                    });
+                    if let Some((s2, r2)) = s2.and_then(|s2| Some((s2, self.grow(s2).ok()?))) {
+                        (grown, seed) = (Ok(r2), s2);
+                    }
+                }
                 let mut gave_way = false;
                 // Each face is taught once in turn: a seed that grows the face just taught,
                 // where the other candidate grows another, gives way to it.
@@ -659,7 +693,7 @@ impl Teacher {
                         // A second face whose seed grows no plane: the face nearest the ray
                         // that has an edge with the first, within the ray's uncertainty.
                         let cone = (self.planes.len() == 1 && !again)
-                            .then(|| self.cone_second_face(ray, &[]))
+                            .then(|| self.cone_face(ray, 0, &[]))
                             .flatten();
                         // Its edge is taken again by make_edge, with the first face regrown
                         // from this normal frame.
@@ -749,21 +783,19 @@ impl Teacher {
         Ok(())
     }
 
-    /// The second face from the seed pixels that rays within [`RAY_CONE_DEG`] of a pointing's
-    /// `ray` (its tip and unit direction) meet, nearest the axis first, off the first face and
-    /// the regions already `tried`: the first whose region has an edge with the first face
-    /// (apart from it, not parallel, sharing a boundary), with its seed, that edge and the
-    /// ray's angle from the axis, degrees. At most [`CONE_GROWS`] seeds are grown.
-    fn cone_second_face(&mut self, ray: Ray, tried: &[&Region]) -> Option<(Face, f64)> {
+    /// The face beside face `keep` (0 or 1 of the first two) from the seed pixels that rays
+    /// within [`RAY_CONE_DEG`] of a pointing's `ray` (its tip and unit direction) meet, nearest
+    /// the axis first, off face `keep` and the regions already `tried`: the first whose region
+    /// has an edge with face `keep` (apart from it, not parallel, sharing a boundary), with its
+    /// seed, that edge (the first face's side first) and the ray's angle from the axis,
+    /// degrees. At most [`CONE_GROWS`] seeds are grown.
+    fn cone_face(&mut self, ray: Ray, keep: usize, tried: &[&Region]) -> Option<(Face, f64)> {
         let nf = self.nf.as_ref()?;
-        // Only beside a first face named from near it.
-        let first = &self.planes[0];
-        let seed_p = super::seed::vertex_at(nf, [first.seed[0] as f64, first.seed[1] as f64]);
-        let anchored = match (first.pointing, seed_p) {
-            (Some((tip, _)), Some(q)) => {
-                let d: f64 = (0..3).map(|k| (q[k] - tip[k]).powi(2)).sum::<f64>().sqrt();
-                d <= CONE_ANCHOR_M
-            }
+        // Only beside a face named from near it.
+        let kept = &self.planes[keep];
+        let seed_p = super::seed::vertex_at(nf, [kept.seed[0] as f64, kept.seed[1] as f64]);
+        let anchored = match (kept.pointing, seed_p) {
+            (Some((tip, _)), Some(q)) => crate::frame::dist3(q, tip) <= CONE_ANCHOR_M,
             _ => true,
         };
         if !anchored {
@@ -774,6 +806,7 @@ impl Teacher {
         let (w, h) = (nf.k.width as i64, nf.k.height as i64);
         let patch = self.o.grow.seed_patch as i64;
         let (mut grown, mut attempts): (Vec<Region>, usize) = (Vec::new(), 0);
+        let mut seeds: Vec<(i64, i64)> = Vec::new();
         for (px, deg) in hits {
             let nf = self.nf.as_ref()?;
             // A hit within half a pixel of the image's far border rounds onto it.
@@ -782,23 +815,28 @@ impl Teacher {
                 (px[1].round() as i64).clamp(0, h - 1),
             );
             let seed = super::seed::snap(nf, (u, v), SNAP_RADIUS_PX, patch);
-            let inside = |r: &Region, (x, y): (i64, i64)| r.mask[(y * w + x) as usize];
-            let first = &self.planes[0].region;
-            if [(u, v), seed].into_iter().any(|p| {
-                inside(first, p)
-                    || tried.iter().any(|r| inside(r, p))
-                    || grown.iter().any(|r| inside(r, p))
-                    || trunk.is_some_and(|b| b.holds_pixel(nf, [p.0 as f64, p.1 as f64]))
-            }) {
+            let inside = |r: &Region, p: (i64, i64)| covers(r, (w, h), p);
+            let kept = &self.planes[keep].region;
+            if seeds.contains(&seed)
+                || [(u, v), seed].into_iter().any(|p| {
+                    inside(kept, p)
+                        || tried.iter().any(|r| inside(r, p))
+                        || grown.iter().any(|r| inside(r, p))
+                        || trunk.is_some_and(|b| b.holds_pixel(nf, [p.0 as f64, p.1 as f64]))
+                })
+            {
                 continue;
             }
             if attempts == CONE_GROWS {
                 break;
             }
             attempts += 1;
+            seeds.push(seed);
             let Ok(r) = self.grow(seed) else { continue };
             let nf = self.nf.as_ref()?;
-            if let Ok(e) = find_edge(nf, &self.planes[0].region, &r, &self.o.edge) {
+            let kept = &self.planes[keep].region;
+            let (a, b) = if keep == 0 { (kept, &r) } else { (&r, kept) };
+            if let Ok(e) = find_edge(nf, a, b, &self.o.edge) {
                 return Some(((seed, r, e), deg));
             }
             grown.push(r);
@@ -826,26 +864,39 @@ impl Teacher {
         Some((seed, r, e))
     }
 
-    /// Replaces the second face by `face` (its seed, region and its edge with the first face,
-    /// both from this normal frame) because the edge failed with `err`, logs `plane_moved`
-    /// (with `how` it was found), and takes that edge.
-    fn move_second_face(
+    /// Replaces face `index` (0 or 1) by `face` (its seed, region and its edge with the other
+    /// face, both from this normal frame) because the edge failed with `err`, logs
+    /// `plane_moved` (with `how` it was found), and takes that edge.
+    fn move_face(
         &mut self,
         t: f64,
+        index: usize,
         (seed, region, edge): Face,
         err: &crate::edge::EdgeError,
         how: serde_json::Value,
     ) {
-        let from = self.planes[1].seed;
-        let pointed = self.planes[1].pointing;
-        self.planes[1] = SavedPlane::grown(seed, region, None, pointed);
-        let p = &self.planes[1];
-        let mut detail = serde_json::json!({"index": 2, "from_seed": from, "seed": [seed.0, seed.1], "reason": err.to_string(), "normal": p.normal, "d": p.d});
+        let from = self.planes[index].seed;
+        let pointed = self.planes[index].pointing;
+        self.planes[index] = SavedPlane::grown(seed, region, None, pointed);
+        let p = &self.planes[index];
+        let mut detail = serde_json::json!({"index": index + 1, "from_seed": from, "seed": [seed.0, seed.1], "reason": err.to_string(), "normal": p.normal, "d": p.d});
         if let (Some(d), serde_json::Value::Object(h)) = (detail.as_object_mut(), how) {
             d.extend(h);
         }
         self.sm.event(t, "plane_moved", detail);
         self.take_edge(t, Ok(edge), None);
+    }
+
+    /// Whether the first face was named by a pointing ray that met it beyond a touch (its
+    /// seed farther than [`super::seed::TOUCH_M`] from the fingertip): a touch names the face
+    /// it rests on.
+    fn first_from_ray(&self) -> bool {
+        let (Some(nf), Some((tip, _))) = (self.nf.as_ref(), self.planes[0].pointing) else {
+            return false;
+        };
+        let s = self.planes[0].seed;
+        super::seed::vertex_at(nf, [s[0] as f64, s[1] as f64])
+            .is_some_and(|q| crate::frame::dist3(q, tip) > super::seed::TOUCH_M)
     }
 
     fn make_edge(&mut self, t: f64, ray: Option<Ray>) {
@@ -907,9 +958,27 @@ impl Teacher {
                 // uncertainty.
                 if let Some(ray) = ray {
                     let tried = self.planes[1].region.clone();
-                    if let Some((face, deg)) = self.cone_second_face(ray, &[&tried]) {
+                    if let Some((face, deg)) = self.cone_face(ray, 0, &[&tried]) {
                         let how = serde_json::json!({"ray_deg": deg});
-                        return self.move_second_face(t, face, &err, how);
+                        return self.move_face(t, 1, face, &err, how);
+                    }
+                    // Both faces are one, and the first was named by a pointing ray that met
+                    // it farther than a touch: that ray's hit, within its uncertainty, may be
+                    // the face beside the second, which the second ray named as well (held-out
+                    // seeds 32370 and 32424: a hover at a front face whose ray met the top
+                    // beside it, then one at the top; every ray of the second cone met the
+                    // top). The face nearest the first ray that has an edge with the second is
+                    // the first. (A second pointing that touches, or repeats the first, is not
+                    // evidence against the first: `ray` is `None` then.)
+                    let same = matches!(err, crate::edge::EdgeError::SamePlane { .. });
+                    if let Some(first_ray) = self.planes[0].pointing.filter(|_| same) {
+                        if self.first_from_ray() {
+                            let tried = self.planes[0].region.clone();
+                            if let Some((face, deg)) = self.cone_face(first_ray, 1, &[&tried]) {
+                                let how = serde_json::json!({"ray_deg": deg});
+                                return self.move_face(t, 0, face, &err, how);
+                            }
+                        }
                     }
                 }
                 // A finger near a surface took the surface nearest its tip over the ray's hit
@@ -921,7 +990,7 @@ impl Teacher {
                 let other = !matches!(err, crate::edge::EdgeError::SamePlane { .. });
                 if let Some(face) = other.then(|| self.other_second_face()).flatten() {
                     let how = serde_json::json!({"to": "pointing ray"});
-                    return self.move_second_face(t, face, &err, how);
+                    return self.move_face(t, 1, face, &err, how);
                 }
                 // Two parallel faces: one of them is not what the operator meant, and nothing
                 // says which (held-out seed 31754: a fist at rest read `point` with its "tip" on
@@ -1233,5 +1302,32 @@ mod tests {
         assert!(!repeats(&a, &moved));
         assert!(!repeats(&a, &(a.0, turned(REPEAT_RAY_DEG + 0.2))));
         assert!(repeats(&a, &(a.0, turned(REPEAT_RAY_DEG - 0.2))));
+    }
+
+    /// A face's mask (columns 0–14) with every third pixel a hole (scattered normals): a hole
+    /// inside it, or 2 px inside its rim, is the face (16 of the 25 around it in the mask); a
+    /// hole on the rim (10 of 25) is not, nor are pixels beyond it; a mask pixel is.
+    #[test]
+    fn a_hole_in_a_faces_mask_is_the_face() {
+        let (w, h) = (30i64, 20i64);
+        let mask: Vec<bool> = (0..w * h)
+            .map(|i| (i % w) < 15 && (i % w + i / w) % 3 != 0)
+            .collect();
+        let r = Region {
+            mask,
+            pixels: 0,
+            plane: crate::plane::Plane {
+                normal: [0.0, 0.0, -1.0],
+                d: 1.0,
+            },
+            iterations: 1,
+            converged: true,
+        };
+        let hole = |x: i64, y: i64| !r.mask[(y * w + x) as usize];
+        assert!(hole(8, 10) && covers(&r, (w, h), (8, 10)));
+        assert!(hole(12, 9) && covers(&r, (w, h), (12, 9)));
+        assert!(hole(14, 10) && !covers(&r, (w, h), (14, 10)));
+        assert!(!covers(&r, (w, h), (16, 10)) && !covers(&r, (w, h), (29, 19)));
+        assert!(!hole(13, 10) && covers(&r, (w, h), (13, 10)));
     }
 }

@@ -450,6 +450,78 @@ pub fn snap(nf: &NormalFrame, (u, v): (i64, i64), radius: i64, patch: i64) -> (i
     best.0
 }
 
+/// Where a snapped seed grew no plane, the seed the grower's own first plane holds best: the
+/// valid pixel within `radius` of the pointed pixel `(u, v)` whose seed patch's plane (by either
+/// rule of [`crate::plane::seed_plane_by`], as the grower takes it) the most of the patch's
+/// pixels agree with (within `gp`'s angle and distance), among those whose plane holds the
+/// pixel itself and passes within `gp.max_dist_m` of the pointed pixel's vertex: the seed stays
+/// on the pointed surface. `None` where the pointed pixel has no depth or no patch nearby holds
+/// such a plane.
+///
+/// [`snap`] scores a patch by its normals alone, blind to depth: at a face's corner where it
+/// meets two surfaces farther away whose normals agree (a flange's top and the bench beyond
+/// it, both horizontal), the patch astride the three scored above the face's own, whose
+/// structured-light normals scatter ±30° at 2.3 m (tuning seed 668: the seed snapped 4 px onto
+/// that corner, its patch's plane ran through none of the three and the region was 1 pixel).
+pub fn snap_on_surface(
+    nf: &NormalFrame,
+    (u, v): (i64, i64),
+    radius: i64,
+    gp: &crate::plane::GrowParams,
+) -> Option<(i64, i64)> {
+    let (w, h) = (nf.k.width as i64, nf.k.height as i64);
+    let pointed = vertex_at(nf, [u as f64, v as f64])?;
+    let at = |x: i64, y: i64| {
+        let q = nf.vertices[(y * w + x) as usize];
+        let n = nf.normals[(y * w + x) as usize];
+        (q[3] > 0.0 && n[3] > 0.0).then(|| {
+            let n = nalgebra::Vector3::new(n[0] as f64, n[1] as f64, n[2] as f64);
+            (
+                nalgebra::Vector3::new(q[0] as f64, q[1] as f64, q[2] as f64),
+                n.normalize(),
+            )
+        })
+    };
+    let cos_max = gp.max_angle_deg.to_radians().cos();
+    let half = gp.seed_patch as i64 / 2;
+    let mut best: Option<((i64, i64), f64)> = None;
+    for dv in -radius..=radius {
+        for du in -radius..=radius {
+            let (cu, cv) = (u + du, v + dv);
+            if du * du + dv * dv > radius * radius || cu < 0 || cv < 0 || cu >= w || cv >= h {
+                continue;
+            }
+            for rule in [
+                crate::plane::SeedRule::Mean,
+                crate::plane::SeedRule::Consensus,
+            ] {
+                let Ok((plane, _)) = crate::plane::seed_plane_by(nf, cu, cv, gp, rule) else {
+                    continue;
+                };
+                let n = nalgebra::Vector3::from(plane.normal);
+                let agrees = |(p, pn): (nalgebra::Vector3<f64>, nalgebra::Vector3<f64>)| {
+                    pn.dot(&n).abs() >= cos_max && (n.dot(&p) + plane.d).abs() <= gp.max_dist_m
+                };
+                if (plane.dist(pointed)).abs() > gp.max_dist_m || !at(cu, cv).is_some_and(agrees) {
+                    continue;
+                }
+                let (mut agree, mut total) = (0usize, 0usize);
+                for y in (cv - half).max(0)..(cv - half + gp.seed_patch as i64).min(h) {
+                    for x in (cu - half).max(0)..(cu - half + gp.seed_patch as i64).min(w) {
+                        total += 1;
+                        agree += at(x, y).is_some_and(agrees) as usize;
+                    }
+                }
+                let score = agree as f64 / total.max(1) as f64;
+                if best.is_none_or(|b| score > b.1) {
+                    best = Some(((cu, cv), score));
+                }
+            }
+        }
+    }
+    best.map(|b| b.0)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -545,6 +617,74 @@ mod tests {
         // Nothing valid nearby: the pointed pixel, for the grower to reject by name.
         nf.normals.iter_mut().for_each(|q| q[3] = 0.0);
         assert_eq!(snap(&nf, (9, 15), 4, 5), (9, 15));
+    }
+
+    /// Tuning seed 668's corner: a face facing the camera 1 m away whose normals scatter 12° and
+    /// 28° (checkerboard; the grower takes only the 12° half, 4-connected to none, until it
+    /// relaxes its angle to 32°), standing on a horizontal top (the concave edge, row 15,
+    /// continuous in depth), beside a gap (column 20, no data) with the bench 10 cm farther
+    /// beyond it, whose normal the top shares. The pointed pixel is on the face, 1 px from the
+    /// gap and 2 px above the top. [`snap`] scores normals alone and leaves the face for the
+    /// top's more coherent normals; [`snap_on_surface`] stays on the face: its patch's plane
+    /// holds the pointed pixel, and the grower takes the face from it.
+    #[test]
+    fn a_seed_astride_a_corner_gives_way_to_one_on_the_pointed_face() {
+        let k = crate::frame::Intrinsics::centred(40, 30, 100.0);
+        let n = k.len();
+        let mut nf = NormalFrame {
+            k,
+            depth_mm: vec![0.0; n],
+            vertices: vec![[0.0; 4]; n],
+            normals: vec![[0.0; 4]; n],
+        };
+        let top = nalgebra::Vector3::new(0.0, -0.8, -0.6);
+        // The top through the face's foot (row 15 at 1 m), the bench 10 cm beyond the face.
+        let foot = [0.0, (15.0 - k.cy) / k.fy, 1.0];
+        let d_top = -top.dot(&nalgebra::Vector3::from(foot));
+        let d_bench = d_top - 0.1;
+        for v in 0..30usize {
+            for u in 0..40usize {
+                let i = v * 40 + u;
+                let r =
+                    nalgebra::Vector3::new((u as f64 - k.cx) / k.fx, (v as f64 - k.cy) / k.fy, 1.0);
+                let (z, nrm) = if v >= 15 {
+                    (-d_top / top.dot(&r), top)
+                } else if u < 20 {
+                    let a = if (u + v) % 2 == 0 { 12f64 } else { 28.0 }.to_radians();
+                    let phi = ((u + 2 * v) % 4) as f64 * std::f64::consts::FRAC_PI_2;
+                    let (x, y) = (a.sin() * phi.cos(), a.sin() * phi.sin());
+                    (1.0, nalgebra::Vector3::new(x, y, -a.cos()))
+                } else if u > 20 {
+                    (-d_bench / top.dot(&r), top)
+                } else {
+                    continue;
+                };
+                let p = r * z;
+                nf.depth_mm[i] = (z * 1000.0) as f32;
+                nf.vertices[i] = [p.x as f32, p.y as f32, p.z as f32, 1.0];
+                nf.normals[i] = [nrm.x as f32, nrm.y as f32, nrm.z as f32, 1.0];
+            }
+        }
+        let gp = crate::plane::GrowParams::default();
+        let pointed = (19, 13);
+        let p0 = vertex_at(&nf, [19.0, 13.0]).unwrap();
+        let holds = |(u, v): (i64, i64)| {
+            let (pl, _) =
+                crate::plane::seed_plane_by(&nf, u, v, &gp, crate::plane::SeedRule::Mean).unwrap();
+            pl.dist(p0).abs()
+        };
+        let on_face = |(u, v): (i64, i64)| u < 20 && v < 15;
+        let snapped = snap(&nf, pointed, 4, gp.seed_patch as i64);
+        assert!(!on_face(snapped), "snap took {snapped:?}, on the face");
+        let s = snap_on_surface(&nf, pointed, 4, &gp).expect("a seed on the face");
+        assert!(on_face(s), "{s:?} is off the face");
+        assert!(holds(s) <= gp.max_dist_m, "{s:?}: {:.4} m", holds(s));
+        let r =
+            crate::plane::grow_with_retry(&nf, s, crate::plane::Grower::Parallel, &gp, 1.6, None)
+                .expect("the face grows");
+        assert!(r.plane.normal[2] < -0.99, "{:?}", r.plane);
+        // No depth at the pointed pixel: nothing says which surface it was.
+        assert_eq!(snap_on_surface(&nf, (20, 12), 4, &gp), None);
     }
 
     /// A hand pointing down at a bench in front of the operator's chest, its fingertip 2 cm in
