@@ -647,3 +647,77 @@ fn a_resting_fist_misread_as_point_after_a_confirmation_confirms_nothing() {
         assert_eq!(saved, confirms as usize, "moved {moved_m} m: {actions:?}");
     }
 }
+
+// Two hovering pointings whose faces grow as one. The first hovers 25 cm in front of the box's
+// front face at its top edge, its ray clearing the edge by 2 cm and meeting the top (the front
+// lies below it within the ray's 8° cone); the second points down at the top. Both grow the
+// top ("both seeds grew the same plane"), and every ray of the second cone meets the top. The
+// first was named by a ray that met its face beyond a touch, so the face nearest the first ray
+// that has an edge with the second is the first: the front (held-out seeds 32370 and 32424 did
+// this and taught no path). The path is the top–front edge.
+#[test]
+fn two_pointings_that_grow_one_face_move_the_first_to_the_face_beside_its_ray() {
+    use pointpath::io::FrameSource;
+    let mut scene = pointpath::scene::Scene::builtin("cardboard_box").unwrap();
+    let (a, b) = scene.true_edge_between("box.front", "box.top").unwrap();
+    let front = scene.face_plane("box.front").unwrap();
+    let clean = scene.render(0).clean_m;
+    let (tu, tv) = scene.teach_seed("box.top", &clean).unwrap();
+    let k = scene.intrinsics;
+    let top_p = k.deproject(
+        tu as f64,
+        tv as f64,
+        clean[tv as usize * k.width as usize + tu as usize] as f64,
+    );
+    let truth = scene.truth_header();
+    let add =
+        |p: [f64; 3], d: [f64; 3], s: f64| [p[0] + d[0] * s, p[1] + d[1] * s, p[2] + d[2] * s];
+    let unit = |d: [f64; 3]| {
+        let l = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
+        [d[0] / l, d[1] / l, d[2] / l]
+    };
+    let toward_camera = |p: [f64; 3]| unit([-p[0], -p[1], -p[2]]);
+    // The hover: tip 25 cm toward the camera from the edge's middle, its ray at the top 2 cm in
+    // from the edge (into the top is against the front's outward normal); ray_from 10 cm back.
+    let mid = add(a, [b[0] - a[0], b[1] - a[1], b[2] - a[2]], 0.5);
+    let target = add(mid, front.normal, -0.02);
+    let tip = add(mid, toward_camera(mid), 0.25);
+    let dir = unit([target[0] - tip[0], target[1] - tip[1], target[2] - tip[2]]);
+    let tip2 = add(top_p, toward_camera(top_p), 0.25);
+    let mut src = pointpath::scene::record::SceneSource::new(&mut scene);
+    let mut t = Teacher::new(src.intrinsics(), TeachOptions::default(), None).unwrap();
+    for _ in 0..8 {
+        t.push(&src.next_frame().unwrap().unwrap()).unwrap();
+    }
+    t.confirm_pointing(300.0, tip, add(tip, dir, -0.1)).unwrap();
+    t.confirm_pointing(600.0, tip2, add(tip2, toward_camera(top_p), 0.1))
+        .unwrap();
+    let r = t.finish();
+    let saved: Vec<_> = r
+        .events
+        .iter()
+        .filter(|e| e.kind == "plane_saved")
+        .collect();
+    assert_eq!(saved.len(), 2, "{:?}", kinds(&r));
+    let moved: Vec<_> = r
+        .events
+        .iter()
+        .filter(|e| e.kind == "plane_moved")
+        .collect();
+    assert!(
+        moved.len() == 1 && moved[0].detail["index"] == 1,
+        "{:?}",
+        r.events
+            .iter()
+            .map(|e| (&e.kind, &e.detail))
+            .collect::<Vec<_>>()
+    );
+    let n = r.planes[0].normal;
+    let cos = n[0] * front.normal[0] + n[1] * front.normal[1] + n[2] * front.normal[2];
+    assert!(
+        cos.abs() > 5f64.to_radians().cos(),
+        "the first face is not the front: {n:?}"
+    );
+    let err = teach_errors(&r, &truth).expect("an edge").both();
+    assert!(err[0] < 5.0 && err[1] < 5.0, "corner errors {err:?} mm");
+}

@@ -1175,12 +1175,33 @@ impl Teacher {
             .get(i)
             .map(|v| [v[0] as f64, v[1] as f64, v[2] as f64])
             .unwrap_or([0.0; 3]);
+        let ray_from = [0.0; 3];
         self.act(
             t,
             super::Action::SavePlane {
                 tip_px: px,
                 tip_p,
-                ray_from: [0.0; 3],
+                ray_from,
+            },
+        )
+    }
+
+    /// Confirms a pointing at time `t` as a hold would: its fingertip `tip` and the point
+    /// `ray_from` its ray comes from (camera frame, metres; for tools and tests; the gate is not
+    /// consulted).
+    pub fn confirm_pointing(
+        &mut self,
+        t: f64,
+        tip: [f64; 3],
+        ray_from: [f64; 3],
+    ) -> Result<(), TeachError> {
+        let tip_px = self.normal_frame()?.k.project(tip).unwrap_or([-1.0, -1.0]);
+        self.act(
+            t,
+            super::Action::SavePlane {
+                tip_px,
+                tip_p: tip,
+                ray_from,
             },
         )
     }
