@@ -1183,7 +1183,7 @@ fn neighbours_within(roi: &Roi, j: usize, r: i64) -> impl Iterator<Item = usize>
         .map(move |(xx, yy)| yy as usize * roi.w + xx as usize)
 }
 
-pub(super) use crate::frame::dist3;
+use crate::frame::dist3;
 
 fn unit3(v: [f64; 3]) -> Option<[f64; 3]> {
     let l = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();

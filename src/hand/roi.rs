@@ -134,7 +134,7 @@ pub(super) fn detect_at_joint(
 /// image length at least [`FOREARM_IN_VIEW`] of its length in 3D.
 fn in_view(px: [f64; 2], p: [f64; 3], hp: [f64; 2], h: [f64; 3], k: &Intrinsics) -> bool {
     let along = (px[0] - hp[0]).hypot(px[1] - hp[1]) * h[2] / k.fx;
-    along >= FOREARM_IN_VIEW * super::fingertips::dist3(p, h)
+    along >= FOREARM_IN_VIEW * crate::frame::dist3(p, h)
 }
 
 /// A forearm whose image is shorter than this share of its length points toward or away from
@@ -316,7 +316,8 @@ pub(super) fn flying(frame: &Frame, k: &Intrinsics, roi: &Roi, x: usize, y: usiz
 }
 
 /// A valid pixel with no 8-neighbour within this depth of its own is a flying pixel, which the
-/// mask bridges (outside the band) as it does no data, onto what it does not reach without, metres: a surface's neighbouring pixels
+/// mask bridges (outside the band) as it does no data, but only onto what it does not reach
+/// without, metres: a surface's neighbouring pixels
 /// differ by under 5 cm up to an 80° grazing view at 3 m (an 8 mm pixel footprint: 4.6 cm),
 /// while a pixel that mixes a finger with a background 0.5–3 m behind it takes any depth in
 /// between.

@@ -792,13 +792,7 @@ impl Teacher {
     fn cone_face(&mut self, ray: Ray, keep: usize, tried: &[&Region]) -> Option<(Face, f64)> {
         let nf = self.nf.as_ref()?;
         // Only beside a face named from near it.
-        let kept = &self.planes[keep];
-        let seed_p = super::seed::vertex_at(nf, [kept.seed[0] as f64, kept.seed[1] as f64]);
-        let anchored = match (kept.pointing, seed_p) {
-            (Some((tip, _)), Some(q)) => crate::frame::dist3(q, tip) <= CONE_ANCHOR_M,
-            _ => true,
-        };
-        if !anchored {
+        if self.seed_to_tip(keep).is_some_and(|d| d > CONE_ANCHOR_M) {
             return None;
         }
         let trunk = self.trunk;
@@ -887,16 +881,12 @@ impl Teacher {
         self.take_edge(t, Ok(edge), None);
     }
 
-    /// Whether the first face was named by a pointing ray that met it beyond a touch (its
-    /// seed farther than [`super::seed::TOUCH_M`] from the fingertip): a touch names the face
-    /// it rests on.
-    fn first_from_ray(&self) -> bool {
-        let (Some(nf), Some((tip, _))) = (self.nf.as_ref(), self.planes[0].pointing) else {
-            return false;
-        };
-        let s = self.planes[0].seed;
-        super::seed::vertex_at(nf, [s[0] as f64, s[1] as f64])
-            .is_some_and(|q| crate::frame::dist3(q, tip) > super::seed::TOUCH_M)
+    /// How far face `index`'s seed (its vertex in the latest normal frame) lies from the
+    /// fingertip of the pointing that named it, metres; `None` without either.
+    fn seed_to_tip(&self, index: usize) -> Option<f64> {
+        let p = &self.planes[index];
+        let q = super::seed::vertex_at(self.nf.as_ref()?, [p.seed[0] as f64, p.seed[1] as f64])?;
+        Some(crate::frame::dist3(q, p.pointing?.0))
     }
 
     fn make_edge(&mut self, t: f64, ray: Option<Ray>) {
@@ -972,7 +962,11 @@ impl Teacher {
                     // evidence against the first: `ray` is `None` then.)
                     let same = matches!(err, crate::edge::EdgeError::SamePlane { .. });
                     if let Some(first_ray) = self.planes[0].pointing.filter(|_| same) {
-                        if self.first_from_ray() {
+                        // Named by a ray beyond a touch: a touch names the face it rests on.
+                        if self
+                            .seed_to_tip(0)
+                            .is_some_and(|d| d > super::seed::TOUCH_M)
+                        {
                             let tried = self.planes[0].region.clone();
                             if let Some((face, deg)) = self.cone_face(first_ray, 1, &[&tried]) {
                                 let how = serde_json::json!({"ray_deg": deg});
@@ -1175,15 +1169,7 @@ impl Teacher {
             .get(i)
             .map(|v| [v[0] as f64, v[1] as f64, v[2] as f64])
             .unwrap_or([0.0; 3]);
-        let ray_from = [0.0; 3];
-        self.act(
-            t,
-            super::Action::SavePlane {
-                tip_px: px,
-                tip_p,
-                ray_from,
-            },
-        )
+        self.save_plane(t, px, tip_p, [0.0; 3])
     }
 
     /// Confirms a pointing at time `t` as a hold would: its fingertip `tip` and the point
@@ -1196,14 +1182,22 @@ impl Teacher {
         ray_from: [f64; 3],
     ) -> Result<(), TeachError> {
         let tip_px = self.normal_frame()?.k.project(tip).unwrap_or([-1.0, -1.0]);
-        self.act(
-            t,
-            super::Action::SavePlane {
-                tip_px,
-                tip_p: tip,
-                ray_from,
-            },
-        )
+        self.save_plane(t, tip_px, tip, ray_from)
+    }
+
+    fn save_plane(
+        &mut self,
+        t: f64,
+        tip_px: [f64; 2],
+        tip_p: [f64; 3],
+        ray_from: [f64; 3],
+    ) -> Result<(), TeachError> {
+        let a = super::Action::SavePlane {
+            tip_px,
+            tip_p,
+            ray_from,
+        };
+        self.act(t, a)
     }
 
     /// Undoes the last face, as `rock` does.

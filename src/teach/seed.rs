@@ -502,7 +502,7 @@ pub fn snap_on_surface(
                 let agrees = |(p, pn): (nalgebra::Vector3<f64>, nalgebra::Vector3<f64>)| {
                     pn.dot(&n).abs() >= cos_max && (n.dot(&p) + plane.d).abs() <= gp.max_dist_m
                 };
-                if (plane.dist(pointed)).abs() > gp.max_dist_m || !at(cu, cv).is_some_and(agrees) {
+                if plane.dist(pointed).abs() > gp.max_dist_m || !at(cu, cv).is_some_and(agrees) {
                     continue;
                 }
                 let (mut agree, mut total) = (0usize, 0usize);
